@@ -1,0 +1,70 @@
+"""What every cli_*.py shares: the one rich Console, the global flags, and error rendering."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import TypeVar
+
+import typer
+from rich.console import Console
+
+from pfea_cli import config as config_mod
+
+console = Console()
+console_err = Console(stderr=True)
+
+T = TypeVar("T")
+
+
+class UserError(Exception):
+    """An error a user can fix: printed as one line (exit 1, or 2 for usage errors)."""
+
+    def __init__(self, message: str, usage: bool = False) -> None:
+        super().__init__(message)
+        self.usage = usage
+
+
+@dataclass
+class _State:
+    config_path: str | None = None
+    debug: bool = False
+
+
+STATE = _State()
+
+
+def load_config() -> config_mod.Config:
+    try:
+        return config_mod.load(STATE.config_path)
+    except config_mod.ConfigError as exc:
+        raise UserError(str(exc), usage=True) from None
+
+
+@contextmanager
+def user_errors(*kinds: type[BaseException]) -> Iterator[None]:
+    """Turn expected exceptions into one-line errors (tracebacks only with --debug)."""
+    try:
+        yield
+    except kinds as exc:
+        if STATE.debug:
+            raise
+        console_err.print(f"[red]error:[/red] {exc}")
+        raise typer.Exit(1) from None
+
+
+def fail(message: str, code: int = 1) -> None:
+    console_err.print(f"[red]error:[/red] {message}")
+    raise typer.Exit(code)
+
+
+def run_guarded(fn: Callable[[], T]) -> T:
+    try:
+        return fn()
+    except UserError as exc:
+        if STATE.debug:
+            raise
+        console_err.print(f"[red]error:[/red] {exc}")
+        sys.exit(2 if exc.usage else 1)

@@ -1,0 +1,281 @@
+"""config.toml -> frozen dataclasses. The defaults live here and only here.
+
+`config.toml` at the repository root documents every setting with these same defaults (a test
+keeps the two equal). A user file (`--config FILE` or `PFEA_CONFIG`) overrides any subset; an
+unknown section or key is an error that names it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+
+class ConfigError(ValueError):
+    """A config file is unreadable or names a key pfea does not know."""
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    gui: bool = False
+    """Open the PyBullet window instead of DIRECT mode."""
+    time_step_s: float = 1.0 / 240.0
+    """Physics step, seconds."""
+    solver_iterations: int = 50
+    settle_steps: int = 120
+    """Steps to let objects come to rest after a scene is built or an object is released."""
+    grasp_assist: bool = True
+    """After friction closes on an object, hold it with a fixed constraint (see sim/gripper.py)."""
+
+
+@dataclass(frozen=True)
+class CameraSettings:
+    width: int = 640
+    height: int = 480
+    fx: float = 615.0
+    """Focal length in pixels (a RealSense D435i colour stream at 640x480 is ~605-615)."""
+    fy: float = 615.0
+    cx: float = 320.0
+    cy: float = 240.0
+    near_m: float = 0.05
+    far_m: float = 3.0
+    eye: tuple[float, float, float] = (0.95, 0.0, 0.95)
+    """Camera position in the world (robot base at the origin), metres."""
+    target: tuple[float, float, float] = (0.5, 0.0, 0.0)
+    """Point the optical axis goes through, metres."""
+    up: tuple[float, float, float] = (-1.0, 0.0, 0.0)
+    extrinsics_file: str = ""
+    """JSON with a calibrated 4x4 camera-to-world matrix; empty: use eye/target/up."""
+
+
+@dataclass(frozen=True)
+class ArmSettings:
+    kind: str = "sim"
+    """'sim' (PyBullet UR5e + Robotiq 2F-85) or 'jaka' (JAKA Mini 2 over TCP)."""
+    workspace_min: tuple[float, float, float] = (0.15, -0.45, 0.0)
+    """Lower corner of the box every tool target must lie in, metres (robot base frame)."""
+    workspace_max: tuple[float, float, float] = (0.85, 0.45, 0.6)
+    clip_to_workspace: bool = False
+    """True: clip targets into the workspace; False: refuse them with an error."""
+    max_speed: float = 0.5
+    """Tool linear speed limit, m/s."""
+    max_joint_speed: float = 3.0
+    """Joint speed limit, rad/s."""
+    home: tuple[float, float, float] = (0.3, 0.0, 0.45)
+    """Home tool position, metres: out of the camera's view of the table."""
+    approach_height_m: float = 0.12
+    """Height above an object's top at which the gripper approaches and lifts."""
+    ik_tolerance_m: float = 0.001
+    """Inverse kinematics iterates until the tool is this close to the target."""
+    require_calibration: bool = True
+    """Real arms refuse to move without a hand-eye calibration file."""
+    require_dry_run: bool = True
+    """Real arms only move after the same programs succeeded in the simulator."""
+
+
+@dataclass(frozen=True)
+class JakaSettings:
+    host: str = "192.168.1.100"
+    command_port: int = 10001
+    state_port: int = 10000
+    timeout_s: float = 5.0
+    """Socket timeout for one command's reply, seconds."""
+    move_timeout_s: float = 30.0
+    """Seconds to wait for a move to reach its target."""
+    gripper_output_index: int = 0
+    """Tool digital output that drives the gripper."""
+    gripper_output_type: int = 1
+    """JAKA IO type: 0 cabinet, 1 tool."""
+    gripper_close_value: int = 1
+
+
+@dataclass(frozen=True)
+class PerceptionSettings:
+    engine: str = "sim-mask"
+    """'sim-mask' (segmentation identity + depth deprojection), 'tabletop-seg', 'owlv2', 'owl-vit',
+    'clip'."""
+    min_pixels: int = 30
+    """Masks smaller than this many pixels are ignored."""
+    model: str = ""
+    """Hub id or local directory for model-backed engines."""
+    score_threshold: float = 0.1
+
+
+@dataclass(frozen=True)
+class AgentSettings:
+    brain: str = "rules"
+    """'rules' (embedded, no LLM) or 'openai' (any OpenAI-compatible endpoint)."""
+    max_attempts: int = 3
+    """Plan-execute-evaluate rounds before pfea gives up and says what is left."""
+    prompted: bool = True
+    """Include worked examples in the LLM prompts."""
+    fallback: str = "rules"
+    """Brain to use when the LLM is unreachable; empty for none."""
+
+
+@dataclass(frozen=True)
+class LlmSettings:
+    base_url: str = "https://open.bigmodel.cn/api/paas/v4/"
+    model: str = "glm-4v-plus"
+    api_key_env: str = "PFEA_LLM_API_KEY"
+    """Name of the environment variable holding the API key (never the key itself)."""
+    vision: bool = True
+    """Send the camera image to the planner and evaluator."""
+    timeout_s: float = 60.0
+    max_retries: int = 2
+    """Retries after a timeout or 5xx, with exponential backoff."""
+    backoff_s: float = 1.0
+    temperature: float = 0.0
+
+
+@dataclass(frozen=True)
+class AudioSettings:
+    rate: int = 16000
+    """Samples per second for capture and ASR."""
+    device: str = ""
+    """sounddevice input device name or index; empty: the system default."""
+    output_device: str = ""
+    chunk_s: float = 0.032
+    """Seconds of audio per chunk handed to the endpointer."""
+    calibration_s: float = 1.0
+    """Seconds of noise measured at start to set the threshold (the paper's 1 s window)."""
+    silence_end_s: float = 2.0
+    """Seconds below the threshold that end an utterance (the paper's 2 s)."""
+    threshold_margin_db: float = 10.0
+    """Trigger this many dB above the measured noise level."""
+    threshold_floor_dbfs: float = -50.0
+    """Never trigger below this level, dBFS."""
+    pre_roll_s: float = 0.3
+    min_utterance_s: float = 0.3
+    """Shorter bursts (clicks, knocks) are ignored, seconds."""
+    max_utterance_s: float = 20.0
+    recalibrate_after_s: float = 30.0
+    """Re-measure the noise floor after this many seconds of quiet."""
+    echo_tail_s: float = 0.3
+    """Keep the gate closed this long after pfea stops speaking."""
+
+
+@dataclass(frozen=True)
+class AsrSettings:
+    engine: str = "faster-whisper"
+    """'faster-whisper' (embedded Whisper base), 'sensevoice' (funasr)."""
+    model: str = "base"
+    """faster-whisper: 'base' or 'tiny.en' (embedded) or a CTranslate2 directory; sensevoice: hub
+    id 'iic/SenseVoiceSmall' or a local directory."""
+    language: str = "en"
+    """'auto', 'en', 'zh', ..."""
+    beam_size: int = 1
+    bias_with_scene: bool = True
+    """Pass the visible objects' names to the engine (prompt / post-correction)."""
+
+
+@dataclass(frozen=True)
+class TtsSettings:
+    voice: str = "joe"
+    """Name of a voices/*.toml file."""
+    voices_dir: str = ""
+    """Directory with voice files; empty: the repository's voices/."""
+    speak_steps: bool = True
+
+
+@dataclass(frozen=True)
+class DaemonSettings:
+    socket_path: str = ""
+    """Unix control socket; empty: $XDG_RUNTIME_DIR/pfea.sock (or /tmp/pfea-$UID.sock)."""
+    scene: int = 5
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class BenchSettings:
+    trials: int = 20
+    workers: int = 0
+    """Processes; 0: one per CPU core."""
+    out_dir: str = "bench-out"
+
+
+@dataclass(frozen=True)
+class Config:
+    sim: SimSettings = field(default_factory=SimSettings)
+    camera: CameraSettings = field(default_factory=CameraSettings)
+    arm: ArmSettings = field(default_factory=ArmSettings)
+    jaka: JakaSettings = field(default_factory=JakaSettings)
+    perception: PerceptionSettings = field(default_factory=PerceptionSettings)
+    agent: AgentSettings = field(default_factory=AgentSettings)
+    llm: LlmSettings = field(default_factory=LlmSettings)
+    audio: AudioSettings = field(default_factory=AudioSettings)
+    asr: AsrSettings = field(default_factory=AsrSettings)
+    tts: TtsSettings = field(default_factory=TtsSettings)
+    daemon: DaemonSettings = field(default_factory=DaemonSettings)
+    bench: BenchSettings = field(default_factory=BenchSettings)
+
+
+def _coerce(value: Any, hint: Any, where: str) -> Any:
+    origin = typing.get_origin(hint)
+    if dataclasses.is_dataclass(hint):
+        if not isinstance(value, dict):
+            raise ConfigError(f"[{where}] must be a table")
+        return _build(hint, value, where)
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{where} must be a list")
+        args = typing.get_args(hint)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(v, args[0], where) for v in value)
+        if len(value) != len(args):
+            raise ConfigError(f"{where} must have {len(args)} items, got {len(value)}")
+        return tuple(_coerce(v, a, where) for v, a in zip(value, args))
+    if origin in (typing.Union, types.UnionType):
+        return value
+    if hint is float and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return float(value)
+    if hint in (int, str, bool) and not isinstance(value, hint):
+        raise ConfigError(f"{where} must be {hint.__name__}, got {value!r}")
+    if hint is int and isinstance(value, bool):
+        raise ConfigError(f"{where} must be int, got {value!r}")
+    return value
+
+
+def _build(cls: Any, data: dict[str, Any], where: str) -> Any:
+    hints = typing.get_type_hints(cls)
+    known = {f.name for f in dataclasses.fields(cls)}
+    for key in data:
+        if key not in known:
+            name = f"{where}.{key}" if where else key
+            raise ConfigError(
+                f"unknown config key '{name}'; known keys here: {', '.join(sorted(known))}"
+            )
+    kwargs = {
+        k: _coerce(v, hints[k], f"{where}.{k}" if where else k) for k, v in data.items()
+    }
+    return cls(**kwargs)
+
+
+def repo_root() -> Path:
+    return Path(__file__).resolve().parent.parent
+
+
+def load(path: str | os.PathLike[str] | None = None) -> Config:
+    """Load `path`, else $PFEA_CONFIG, else the built-in defaults."""
+    chosen = path or os.environ.get("PFEA_CONFIG") or None
+    if chosen is None:
+        return Config()
+    p = Path(chosen)
+    if not p.is_file():
+        raise ConfigError(f"config file {p} not found; pass --config FILE or unset PFEA_CONFIG")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p}: {exc}") from None
+    return _build(Config, data, "")
+
+
+def replace(cfg: Config, section: str, **changes: Any) -> Config:
+    """A copy of `cfg` with some fields of one section changed (CLI flags use this)."""
+    return dataclasses.replace(cfg, **{section: dataclasses.replace(getattr(cfg, section), **changes)})
