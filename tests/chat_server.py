@@ -1,0 +1,175 @@
+"""A loopback server speaking OpenAI chat completions, with scripted replies and recorded requests.
+
+    with ChatServer() as server:
+        server.enqueue('{"complete": true, "reason": "the apple is on the plate"}')
+        server.enqueue_status(500)
+        server.enqueue_delay(2.0)          # the client times out first
+        server.enqueue_drop()              # close the socket without answering
+        ... point the client at server.base_url ...
+        server.requests[0]["body"]["messages"]
+
+Replies are served in the order queued, one per POST /v1/chat/completions. An empty queue answers
+HTTP 418 so a test that forgot a reply fails loudly instead of retrying.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from typing import Any
+
+
+@dataclass
+class _Reply:
+    status: int = 200
+    content: str | None = None
+    body: bytes | None = None
+    delay_s: float = 0.0
+    drop: bool = False
+    finish_reason: str = "stop"
+
+
+class ChatServer:
+    def __init__(self) -> None:
+        self._queue: deque[_Reply] = deque()
+        self._lock = threading.Lock()
+        self.requests: list[dict[str, Any]] = []
+        self._httpd = ThreadingHTTPServer(("127.0.0.1", 0), self._handler())
+        self._httpd.daemon_threads = True
+        self._thread = threading.Thread(
+            target=self._httpd.serve_forever, kwargs={"poll_interval": 0.05}, daemon=True
+        )
+
+    @property
+    def base_url(self) -> str:
+        host, port = self._httpd.server_address[:2]
+        return f"http://{host}:{port}/v1"
+
+    def __enter__(self) -> ChatServer:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._httpd.shutdown()
+        self._httpd.server_close()
+        self._thread.join(timeout=5)
+
+    # --- scripting -------------------------------------------------------------------------
+
+    def enqueue(self, text: str, *, finish_reason: str = "stop") -> None:
+        """Answer the next request with an assistant message whose content is `text`."""
+        self._push(_Reply(content=text, finish_reason=finish_reason))
+
+    def enqueue_status(self, status: int, message: str = "scripted failure") -> None:
+        """Answer the next request with HTTP `status` and an OpenAI-style error body."""
+        body = {"error": {"message": message, "type": "server_error", "code": status}}
+        self._push(_Reply(status=status, body=json.dumps(body).encode()))
+
+    def enqueue_delay(self, seconds: float, text: str = '{"late": true}') -> None:
+        """Wait `seconds`, then answer with `text` (longer than the client's timeout: a timeout)."""
+        self._push(_Reply(content=text, delay_s=seconds))
+
+    def enqueue_raw(self, body: bytes, status: int = 200) -> None:
+        """Answer with these exact bytes (garbage, truncated JSON ...)."""
+        self._push(_Reply(status=status, body=body))
+
+    def enqueue_drop(self) -> None:
+        """Close the connection without a response."""
+        self._push(_Reply(drop=True))
+
+    @property
+    def pending(self) -> int:
+        with self._lock:
+            return len(self._queue)
+
+    def _push(self, reply: _Reply) -> None:
+        with self._lock:
+            self._queue.append(reply)
+
+    def _pop(self) -> _Reply | None:
+        with self._lock:
+            return self._queue.popleft() if self._queue else None
+
+    # --- protocol --------------------------------------------------------------------------
+
+    def _handler(self) -> type[BaseHTTPRequestHandler]:
+        server = self
+
+        class Handler(BaseHTTPRequestHandler):
+            protocol_version = "HTTP/1.1"
+
+            def log_message(self, format: str, *args: Any) -> None:  # noqa: A002
+                pass
+
+            def do_POST(self) -> None:  # noqa: N802
+                length = int(self.headers.get("Content-Length") or 0)
+                raw = self.rfile.read(length)
+                try:
+                    body = json.loads(raw)
+                except ValueError:
+                    body = None
+                with server._lock:
+                    server.requests.append(
+                        {
+                            "path": self.path,
+                            "headers": {k.lower(): v for k, v in self.headers.items()},
+                            "body": body,
+                        }
+                    )
+                if self.path.rstrip("/") != "/v1/chat/completions":
+                    self._send(404, json.dumps({"error": {"message": "unknown path"}}).encode())
+                    return
+                reply = server._pop()
+                if reply is None:
+                    msg = {"error": {"message": "chat_server: no reply queued for this request"}}
+                    self._send(418, json.dumps(msg).encode())
+                    return
+                if reply.delay_s:
+                    time.sleep(reply.delay_s)
+                if reply.drop:
+                    self.close_connection = True
+                    self.connection.close()
+                    return
+                if reply.body is not None:
+                    self._send(reply.status, reply.body)
+                    return
+                self._send(reply.status, json.dumps(_completion(body, reply)).encode())
+
+            def _send(self, status: int, payload: bytes) -> None:
+                try:
+                    self.send_response(status)
+                    self.send_header("Content-Type", "application/json")
+                    self.send_header("Content-Length", str(len(payload)))
+                    self.end_headers()
+                    self.wfile.write(payload)
+                except (BrokenPipeError, ConnectionResetError):
+                    pass  # the client gave up (timeout) before the scripted delay ended
+
+        return Handler
+
+
+def _completion(request: Any, reply: _Reply) -> dict[str, Any]:
+    model = request.get("model", "scripted") if isinstance(request, dict) else "scripted"
+    content = reply.content or ""
+    return {
+        "id": "chatcmpl-scripted",
+        "object": "chat.completion",
+        "created": int(time.time()),
+        "model": model,
+        "choices": [
+            {
+                "index": 0,
+                "message": {"role": "assistant", "content": content},
+                "finish_reason": reply.finish_reason,
+            }
+        ],
+        "usage": {
+            "prompt_tokens": 10,
+            "completion_tokens": max(1, len(content) // 4),
+            "total_tokens": 10 + max(1, len(content) // 4),
+        },
+    }
