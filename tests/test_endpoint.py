@@ -51,9 +51,7 @@ def test_level_of_full_scale_sine_is_minus_3_dbfs() -> None:
 
 
 def test_noise_speech_silence_gives_one_utterance_with_right_bounds(rng) -> None:
-    sig = np.concatenate(
-        [noise(2.0, -60, rng), speechlike(1.5, -20, rng), noise(3.0, -60, rng)]
-    )
+    sig = np.concatenate([noise(2.0, -60, rng), speechlike(1.5, -20, rng), noise(3.0, -60, rng)])
     ep, utts = run(sig)
     assert ep.noise_dbfs == pytest.approx(-60, abs=1.0)
     assert ep.threshold_dbfs == pytest.approx(-50, abs=1.0)
@@ -104,8 +102,13 @@ def test_two_commands_two_and_a_half_seconds_apart_are_two_utterances(rng) -> No
 
 def test_pause_shorter_than_silence_end_keeps_one_utterance(rng) -> None:
     sig = np.concatenate(
-        [noise(1.0, -60, rng), speechlike(0.6, -20, rng), noise(1.5, -60, rng),
-         speechlike(0.6, -20, rng), noise(2.5, -60, rng)]
+        [
+            noise(1.0, -60, rng),
+            speechlike(0.6, -20, rng),
+            noise(1.5, -60, rng),
+            speechlike(0.6, -20, rng),
+            noise(2.5, -60, rng),
+        ]
     )
     _, utts = run(sig)
     assert len(utts) == 1
@@ -140,9 +143,7 @@ def test_recalibration_follows_a_drifting_floor(rng) -> None:
 
 def test_gate_closed_while_speaking_plus_tail(rng) -> None:
     ep = Endpointer(AudioSettings())
-    sig = np.concatenate(
-        [noise(1.0, -60, rng), speechlike(1.0, -20, rng), noise(2.5, -60, rng)]
-    )
+    sig = np.concatenate([noise(1.0, -60, rng), speechlike(1.0, -20, rng), noise(2.5, -60, rng)])
     out = []
     t = 0
     step = 800

@@ -189,7 +189,7 @@ class Endpointer:
                 return self._finish(self._speech_end_s)
 
         if self.state is State.SPEAKING and t + dt - self._trigger_s >= s.max_utterance_s:
-            log.info("utterance reached audio.max_utterance_s=%.1f s; cutting it", s.max_utterance_s)
+            log.info("utterance reached audio.max_utterance_s=%.1f s; cut", s.max_utterance_s)
             utt = self._finish(t + dt)
             # Noise that never drops below the threshold looks like endless speech: re-measure.
             self.state = State.CALIBRATING
