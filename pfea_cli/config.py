@@ -82,17 +82,49 @@ class ArmSettings:
 @dataclass(frozen=True)
 class JakaSettings:
     host: str = "192.168.1.100"
+    """IP address of the JAKA controller (cabinet)."""
     command_port: int = 10001
+    """TCP port for JSON commands."""
     state_port: int = 10000
+    """TCP port on which the controller streams its state."""
     timeout_s: float = 5.0
     """Socket timeout for one command's reply, seconds."""
+    connect_timeout_s: float = 3.0
+    """Seconds to wait for the TCP connection to open."""
     move_timeout_s: float = 30.0
     """Seconds to wait for a move to reach its target."""
+    poll_interval_s: float = 0.05
+    """Seconds between get_data polls while a move runs."""
+    inpos_tolerance_m: float = 0.002
+    """A move is done when the controller reports inpos and the tool is this close, metres."""
+    motion: str = "linear"
+    """'linear' (moveL, straight tool path) or 'joint' (kine_inverse + joint_move)."""
+    linear_accel: float = 0.5
+    """Tool acceleration for moveL, m/s^2 (sent as mm/s^2)."""
+    joint_accel: float = 3.0
+    """Joint acceleration for joint_move, rad/s^2 (sent as deg/s^2)."""
+    tool_yaw_offset_deg: float = 0.0
+    """Angle of the gripper's closing direction from the flange x axis (towards flange y),
+    degrees. With the tool pointing down (rx = 180, ry = 0) JAKA's rz = pose yaw + this."""
+    power_on_timeout_s: float = 20.0
+    """Seconds to wait for power_on / enable_robot to take effect."""
+    clear_protective_stop_on_connect: bool = True
+    """On (re)connect, send clear_error when a protective stop is latched."""
+    disable_on_disconnect: bool = True
+    """Send disable_robot (brakes on) when pfea disconnects."""
+    stop_disables: bool = False
+    """After a stop request (`pfea stop`, a spoken "stop"), also disable the robot."""
     gripper_output_index: int = 0
     """Tool digital output that drives the gripper."""
     gripper_output_type: int = 1
     """JAKA IO type: 0 cabinet, 1 tool."""
     gripper_close_value: int = 1
+    """Output level that closes the gripper (the other level opens it)."""
+    gripper_settle_s: float = 0.5
+    """Seconds to wait after switching the gripper output."""
+    gripper_sense_input: int = -1
+    """Tool digital input that reads 1 while an object is held; -1: no sensor (a close is
+    assumed to grasp)."""
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,49 @@
+"""`pfea jaka-emulator`: a loopback JAKA controller to try the real-arm path without an arm."""
+
+from __future__ import annotations
+
+import typer
+
+from pfea_cli import cli_common
+
+
+def register(app: typer.Typer) -> None:
+    @app.command("jaka-emulator")
+    def jaka_emulator(
+        host: str = typer.Option("", "--host", help="loopback address to listen on (127.0.0.1)"),
+        port: int = typer.Option(-1, "--port", help="command port (default: [jaka] command_port)"),
+        state_port: int = typer.Option(
+            -1, "--state-port", help="state stream port (default: [jaka] state_port)"
+        ),
+        duration: float = typer.Option(0.0, "--duration", help="stop after SECONDS (0: Ctrl-C)"),
+        speed_scale: float = typer.Option(
+            1.0, "--speed-scale", help="run moves this many times faster than commanded"
+        ),
+    ) -> None:
+        """Serve JAKA's TCP JSON protocol over a kinematic arm, on loopback only."""
+        from pfea_cli.robots.jaka_emulator import LOOPBACK, JakaEmulator
+
+        cfg = cli_common.load_config()
+        try:
+            emu = JakaEmulator(
+                host or LOOPBACK,
+                cfg.jaka.command_port if port < 0 else port,
+                cfg.jaka.state_port if state_port < 0 else state_port,
+                speed_scale=speed_scale,
+            )
+        except (OSError, ValueError) as exc:
+            cli_common.fail(str(exc))
+            return
+        emu.start()
+        cli_common.console.print(
+            f"JAKA emulator listening on {emu.host}:{emu.command_port} "
+            f"(state stream on {emu.state_port}); point \\[jaka] host/command_port at it. "
+            "Ctrl-C stops it."
+        )
+        try:
+            emu.wait(duration)
+        except KeyboardInterrupt:
+            pass
+        finally:
+            emu.shutdown()
+            cli_common.console.print(f"served {len(emu.requests)} commands")
