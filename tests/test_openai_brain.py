@@ -210,10 +210,19 @@ def test_convert_good_program(server):
     assert "the apple rolled off" in prompt and "## Step 4" in prompt
 
 
-def test_convert_accepts_a_bare_fenced_program(server):
-    server.enqueue('```python\nvlamove.pick_place("apple", "red plate")\n```')
+@pytest.mark.parametrize(
+    "reply",
+    [
+        '```python\nvlamove.pick_place("apple", "red plate")\n```',
+        'Here you go:\n```python\nvlamove.pick_place("apple", "red plate")\n```\nThat is all.',
+        'vlamove.pick_place("apple", "red plate")',
+    ],
+)
+def test_convert_accepts_a_bare_program(server, reply):
+    server.enqueue(reply)
     program = brain(server).convert(STEP, 0, observation())
     assert program.source == 'vlamove.pick_place("apple", "red plate")'
+    assert program.reply == ""
 
 
 @pytest.mark.parametrize("code", HOSTILE_CODE)
@@ -258,3 +267,9 @@ def test_evaluate_malformed_then_good(server):
 
 def test_extract_json_skips_braces_in_prose():
     assert extract_json('Use {braces} wisely: {"complete": true}') == {"complete": True}
+
+
+def test_from_config_names_the_missing_key_variable(monkeypatch):
+    monkeypatch.delenv("PFEA_LLM_API_KEY", raising=False)
+    with pytest.raises(BrainError, match="PFEA_LLM_API_KEY"):
+        OpenAIBrain.from_config(Config())  # default base_url is Zhipu's remote API

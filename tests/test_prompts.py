@@ -37,7 +37,7 @@ def scene() -> Observation:
             ObjectView(
                 "letter_a", "letter A block", "letter block", "red",
                 (0.55, 0.0, 0.03), (0.52, -0.03, 0.0), (0.58, 0.03, 0.06),
-                attributes={"letter": "A", "symmetric": True, "mesh": [1, 2]},
+                attributes={"letter": "A", "symmetric": True, "mesh": [1, 2], "pixels": 900},
             ),
             ObjectView(
                 "letter_b", "letter B block", "letter block", "blue",
@@ -134,6 +134,7 @@ def test_scene_description_has_facts_positions_and_support():
     assert lines[2] == "- banana: fruit, yellow; at (0.60, 0.20, 0.02)"
     assert "red plate: plate, red, container;" in lines[3]
     assert "letter=A" in lines[4] and "symmetric=True" in lines[4] and "mesh" not in lines[4]
+    assert "pixels" not in lines[4]
     assert lines[5].endswith("on top of letter A block")
     assert describe_observation(Observation(objects=())) == "No objects are visible."
 

@@ -195,7 +195,8 @@ class OpenAIChat:
                 raise LlmError(_rejection(exc.status_code, detail, s)) from None
             except (self._openai.OpenAIError, ValueError) as exc:
                 raise LlmError(
-                    f"unusable reply from {s.base_url}: {type(exc).__name__}: {exc}"
+                    f"unusable reply from {s.base_url} ({type(exc).__name__}: {exc}); check that "
+                    f"[llm] base_url is an OpenAI-compatible chat-completions endpoint"
                 ) from None
             return self._text(response, time.perf_counter() - started)
         raise LlmUnavailable(

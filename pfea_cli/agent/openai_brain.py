@@ -17,7 +17,7 @@ import time
 from typing import Any
 
 from pfea_cli.agent.brain import SKILL_API, BrainError
-from pfea_cli.agent.llm import ChatMessage, ChatModel
+from pfea_cli.agent.llm import ChatMessage, ChatModel, OpenAIChat
 from pfea_cli.agent.prompts import Prompts
 from pfea_cli.config import Config
 from pfea_cli.messages import Observation, Plan, Program, Step, Verdict
@@ -29,6 +29,7 @@ MAX_STEPS = 30
 """Longest plan accepted; the paper's longest tasks need under ten moves."""
 
 _FENCED_JSON = re.compile(r"```[ \t]*(?:json)?[ \t]*\n?(.*?)```", re.DOTALL | re.IGNORECASE)
+_FENCED_CODE = re.compile(r"```[ \t]*(?:python|py)?[ \t]*\n(.*?)```", re.DOTALL | re.IGNORECASE)
 _CORRECTION = (
     "Your reply could not be used: {reason}. Reply again with only the JSON object described "
     "above, starting with {{."
@@ -111,14 +112,16 @@ def parse_program_reply(text: str, index: int) -> Program:
     try:
         data = extract_json(text)
     except Malformed:
-        # A bare (possibly fenced) program instead of JSON is usable as it stands.
+        # A bare program (fenced, or the first fenced block in prose) is usable as it stands.
+        fenced = _FENCED_CODE.search(text)
+        source = fenced.group(1) if fenced else text
         try:
-            parse_program(text)
+            parse_program(source)
         except SandboxError:
             raise Malformed(
                 'expected JSON {"code": ..., "reply": ...}; no JSON object found'
             ) from None
-        return Program(step_index=index, source=strip_fences(text))
+        return Program(step_index=index, source=strip_fences(source).strip())
     code = data.get("code")
     if isinstance(code, list) and all(isinstance(c, str) for c in code):
         code = "\n".join(code)
@@ -128,7 +131,9 @@ def parse_program_reply(text: str, index: int) -> Program:
         parse_program(code)
     except SandboxError as exc:
         raise Malformed(f"the code was rejected: {exc.reason}") from None
-    return Program(step_index=index, source=strip_fences(code), reply=_string(data, "reply"))
+    return Program(
+        step_index=index, source=strip_fences(code).strip(), reply=_string(data, "reply")
+    )
 
 
 def parse_verdict(data: dict[str, Any]) -> Verdict:
@@ -160,6 +165,11 @@ class OpenAIBrain:
         self.vision = cfg.llm.vision
         self.json_mode = json_mode
         """Ask the server for JSON-only replies; off by default, not every server accepts it."""
+
+    @classmethod
+    def from_config(cls, cfg: Config) -> OpenAIBrain:
+        """The brain over OpenAIChat(cfg.llm); LlmError when the API key is missing."""
+        return cls(cfg, OpenAIChat(cfg.llm))
 
     def _images(self, obs: Observation) -> tuple[Any, ...]:
         return (obs.rgb,) if self.vision and obs.rgb is not None else ()

@@ -35,6 +35,10 @@ _CONTAINER_RIM_M = 0.03
 """An object's bottom may sit up to this far above a container's top and still be in/on it."""
 
 
+_NOT_SHOWN = {"container", "pixels", "origin", "footprint"}
+"""Attributes left out of the scene text: shown another way, or bookkeeping a model cannot use."""
+
+
 class PromptError(ValueError):
     """A prompt template is missing, or its variables do not match what the code supplies."""
 
@@ -96,7 +100,7 @@ def describe_object(obj: ObjectView, objects: tuple[ObjectView, ...] = ()) -> st
     if obj.is_container:
         facts.append("container")
     for key, value in sorted(obj.attributes.items()):
-        if key == "container" or not isinstance(value, (str, int, float, bool)):
+        if key in _NOT_SHOWN or not isinstance(value, (str, int, float, bool)):
             continue
         facts.append(f"{key}={_fmt(value)}")
     line = f"- {obj.label}: {', '.join(f for f in facts if f)}; at ({x:.2f}, {y:.2f}, {z:.2f})"
