@@ -1,0 +1,384 @@
+"""The long-running voice loop and the composition of its stages.
+
+    source -> endpointer -> transcriber -> command handler (the agent) -> speech queue -> sink
+
+The audio loop never waits for the arm: commands run on a worker thread, replies are spoken from
+a queue, and the microphone keeps being read, so a spoken "stop" reaches `handler.stop()` while
+the arm moves. Any single failure is spoken and logged, and the loop goes on listening.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+from pfea_cli.audio.capture import Source
+from pfea_cli.audio.endpoint import Endpointer, State
+from pfea_cli.audio.playback import Sink
+from pfea_cli.config import Config
+from pfea_cli.control import ControlServer
+from pfea_cli.messages import Transcript, Utterance
+from pfea_cli.speech.asr import Transcriber
+from pfea_cli.speech.tts import Speaker, SpeechQueue
+
+log = logging.getLogger(__name__)
+
+FILLER = {
+    "now",
+    "please",
+    "pfea",
+    "the",
+    "arm",
+    "robot",
+    "it",
+    "right",
+    "ok",
+    "okay",
+    "hey",
+    "oh",
+    "wait",
+    "that",
+    "moving",
+    "everything",
+    "all",
+}
+
+
+class CommandHandler(Protocol):
+    def handle(self, text: str, report: Callable[[str], None]) -> bool:
+        """Carry out one instruction; call report(one-line message) for each step and the
+        summary; return whether it succeeded."""
+
+    def stop(self) -> None:
+        """Halt the current motion now (called from another thread)."""
+
+
+def words(text: str) -> list[str]:
+    return "".join(c.lower() if c.isalnum() else " " for c in text).split()
+
+
+def is_stop(text: str, stop_words: Sequence[str]) -> bool:
+    """'Stop!', 'stop now please', 'halt the arm' -- but not 'stop the music then pick ...'."""
+    ws = words(text)
+    stops = set(stop_words)
+    return bool(ws) and any(w in stops for w in ws) and all(w in stops or w in FILLER for w in ws)
+
+
+def usable(t: Transcript) -> bool:
+    """Whisper hallucinates short phrases on noise; drop what it itself thinks is not speech."""
+    if not t.text.strip():
+        return False
+    if t.no_speech_prob is not None and t.avg_logprob is not None:
+        return not (t.no_speech_prob > 0.6 and t.avg_logprob < -1.0)
+    return True
+
+
+@dataclass
+class Status:
+    state: str = "starting"
+    """calibrating / listening / hearing / thinking / acting / speaking / stopped."""
+    noise_dbfs: float | None = None
+    threshold_dbfs: float | None = None
+    level_dbfs: float = -120.0
+    heard: str = ""
+    """Last transcript."""
+    command: str = ""
+    """Command being (or last) carried out."""
+    last_reply: str = ""
+    utterances: int = 0
+    commands: int = 0
+    errors: int = 0
+    last_error: str = ""
+    latency_s: dict[str, float] = field(default_factory=dict)
+    """Last per-stage latencies, seconds: transcribe, handle, endpoint_to_reply (endpoint fired ->
+    first reply audible), speech_end_to_reply (the same plus the endpoint's silence)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+
+class Daemon:
+    """calibrate -> wait for speech -> transcribe -> handler -> speak -> listen, until shutdown."""
+
+    def __init__(
+        self,
+        cfg: Config,
+        source: Source,
+        transcriber: Transcriber,
+        speaker: Speaker,
+        sink: Sink,
+        handler: CommandHandler,
+        socket_path: str | Path | None = None,
+        on_status: Callable[[Status], None] | None = None,
+        hints: Callable[[], Sequence[str]] | None = None,
+        sequential: bool = False,
+    ) -> None:
+        self.cfg = cfg
+        self.sequential = sequential
+        """Finish each command and its replies before reading on (WAV replay)."""
+        self.source = source
+        self.transcriber = transcriber
+        self.handler = handler
+        self.sink = sink
+        self.on_status = on_status or (lambda _s: None)
+        self.hints = hints or (lambda: ())
+        self.endpointer = Endpointer(cfg.audio)
+        self.status = Status()
+        self._lock = threading.Lock()
+        self._shutdown = threading.Event()
+        self._busy = threading.Lock()
+        self._thinking = False
+        self._worker: threading.Thread | None = None
+        self._reply_clock: float | None = None
+        self.transcripts: list[Transcript] = []
+        self.replies: list[str] = []
+        self.results: list[bool] = []
+        self.speech = SpeechQueue(speaker, sink, self._on_speaking, self._on_speech_error)
+        self.control = ControlServer(socket_path, self.dispatch) if socket_path else None
+
+    # -- status ----------------------------------------------------------------------------------
+
+    def _state(self) -> str:
+        if self._shutdown.is_set():
+            return "stopped"
+        if self.speech.speaking:
+            return "speaking"
+        if self._busy.locked():
+            return "acting"
+        if self._thinking:
+            return "thinking"
+        return {
+            State.CALIBRATING: "calibrating",
+            State.SPEAKING: "hearing",
+            State.TRAILING: "hearing",
+        }.get(self.endpointer.state, "listening")
+
+    def _publish(self, force: bool = False) -> None:
+        ep = self.endpointer
+        with self._lock:
+            state = self._state()
+            changed = force or state != self.status.state
+            self.status.state = state
+            self.status.noise_dbfs = ep.noise_dbfs
+            self.status.threshold_dbfs = ep.threshold_dbfs
+            self.status.level_dbfs = ep.level
+        if changed:
+            self.on_status(self.status)
+
+    def _note(self, **changes: Any) -> None:
+        with self._lock:
+            for k, v in changes.items():
+                setattr(self.status, k, v)
+        self._publish(force=True)
+
+    def _error(self, message: str) -> None:
+        log.error("%s", message)
+        with self._lock:
+            self.status.errors += 1
+            self.status.last_error = message
+        self.speech.say(message)
+        self._publish(force=True)
+
+    # -- speech callbacks (speech thread) ------------------------------------------------------
+
+    def _on_speaking(self, speaking: bool) -> None:
+        if speaking and self._reply_clock is not None:
+            waited = time.monotonic() - self._reply_clock
+            self._reply_clock = None
+            with self._lock:
+                self.status.latency_s["endpoint_to_reply"] = round(waited, 3)
+                self.status.latency_s["speech_end_to_reply"] = round(
+                    waited + self.cfg.audio.silence_end_s, 3
+                )
+            log.info(
+                "latency: endpoint -> first reply %.2f s (+%.1f s endpoint silence)",
+                waited,
+                self.cfg.audio.silence_end_s,
+            )
+        self._publish()
+
+    def _on_speech_error(self, message: str) -> None:
+        with self._lock:
+            self.status.errors += 1
+            self.status.last_error = message
+
+    # -- commands --------------------------------------------------------------------------------
+
+    def report(self, message: str) -> None:
+        """What the handler calls for each step: spoken (queued) and shown."""
+        self._note(last_reply=message)
+        self.replies.append(message)
+        if message.strip():
+            self.speech.say(message)
+
+    def submit(self, text: str, origin: str = "voice") -> dict[str, Any]:
+        """A command heard or typed (`pfea send`): stop words halt, else it runs on the worker."""
+        text = text.strip()
+        if not text:
+            return {"accepted": False, "reason": "empty command"}
+        if is_stop(text, self.cfg.daemon.stop_words):
+            self.stop_motion(origin)
+            return {"accepted": True, "stopped": True}
+        if not self._busy.acquire(blocking=False):
+            busy = self.status.command
+            self.speech.say(f"I'm still busy with: {busy}. Say stop to halt.")
+            return {"accepted": False, "reason": f"busy with {busy!r}; send stop first"}
+        with self._lock:
+            self.status.command = text
+            self.status.commands += 1
+        log.info("command (%s): %s", origin, text)
+        self._worker = threading.Thread(
+            target=self._run_command, args=(text,), name="pfea-command", daemon=True
+        )
+        self._worker.start()
+        return {"accepted": True}
+
+    def _run_command(self, text: str) -> None:
+        t0 = time.perf_counter()
+        try:
+            self._publish(force=True)
+            ok = self.handler.handle(text, self.report)
+            self.results.append(bool(ok))
+            log.info(
+                "command %s after %.2f s: %s",
+                "succeeded" if ok else "failed",
+                time.perf_counter() - t0,
+                text,
+            )
+        except Exception as exc:  # the agent's failure is reported; the daemon goes on
+            log.debug("handler raised", exc_info=True)
+            self.results.append(False)
+            self._error(f"That failed: {exc}")
+        finally:
+            with self._lock:
+                self.status.latency_s["handle"] = round(time.perf_counter() - t0, 3)
+            self._busy.release()
+            self._publish(force=True)
+
+    def stop_motion(self, origin: str = "voice") -> None:
+        log.warning("stop requested (%s)", origin)
+        try:
+            self.handler.stop()
+        except Exception as exc:
+            self._error(f"Stopping failed: {exc}")
+        self.speech.interrupt()
+        self.speech.say("Stopping.")
+
+    def dispatch(self, msg: dict[str, Any]) -> dict[str, Any]:
+        """Control-socket requests (from the control thread)."""
+        cmd = msg["cmd"]
+        if cmd == "status":
+            self._publish()
+            with self._lock:
+                return {"status": self.status.to_dict()}
+        if cmd == "send":
+            text = msg.get("text")
+            if not isinstance(text, str) or not text.strip():
+                raise ValueError('send needs {"text": "..."}')
+            return self.submit(text, origin="socket")
+        if cmd == "stop":
+            self.stop_motion("socket")
+            return {"stopped": True}
+        self.shutdown()
+        return {"shutting_down": True}
+
+    # -- the loop --------------------------------------------------------------------------------
+
+    def hear(self, utt: Utterance) -> None:
+        """One endpointed utterance: transcribe it and act on it."""
+        self._thinking = True
+        self._publish()
+        t0 = time.perf_counter()
+        endpoint_clock = time.monotonic()
+        try:
+            t = self.transcriber.transcribe(
+                utt, self.hints() if self.cfg.asr.bias_with_scene else ()
+            )
+        except Exception as exc:
+            self._error(f"I could not transcribe that: {exc}")
+            return
+        finally:
+            self._thinking = False
+        took = time.perf_counter() - t0
+        log.info(
+            "heard %.2f s in %.2f s (RTF %.2f): %r",
+            utt.seconds,
+            took,
+            took / max(utt.seconds, 1e-6),
+            t.text,
+        )
+        with self._lock:
+            self.status.utterances += 1
+            self.status.latency_s["transcribe"] = round(took, 3)
+        self.transcripts.append(t)
+        self._note(heard=t.text)
+        if not usable(t):
+            log.info("ignored (no speech): %r", t.text)
+            return
+        if not self._busy.locked():
+            self._reply_clock = endpoint_clock
+        self.submit(t.text, origin="voice")
+        if self.sequential:
+            self.wait_idle(timeout_s=600.0)
+
+    def run(self, exit_at_end: bool = True) -> Status:
+        """Listen until shutdown() (or, with `exit_at_end`, until the source runs out and every
+        command and reply is done)."""
+        self._publish(force=True)
+        try:
+            for chunk in self.source.chunks():
+                if self._shutdown.is_set():
+                    break
+                self.endpointer.hold(self.speech.speaking)
+                for utt in self.endpointer.feed(chunk):
+                    self.hear(utt)
+                self._publish()
+            else:
+                tail = self.endpointer.flush()
+                if tail is not None:
+                    self.hear(tail)
+                if not exit_at_end:
+                    self._shutdown.wait()
+        finally:
+            self._finish()
+        return self.status
+
+    def wait_idle(self, timeout_s: float = 60.0) -> bool:
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            worker = self._worker
+            if worker is not None:
+                worker.join(max(0.0, end - time.monotonic()))
+            if self.speech.wait(max(0.0, end - time.monotonic())) and not self._busy.locked():
+                return True
+        return False
+
+    def shutdown(self) -> None:
+        """Thread-safe; also what SIGINT/SIGTERM call."""
+        if not self._shutdown.is_set():
+            log.info("shutting down")
+            self._shutdown.set()
+            self.source.close()
+
+    def _finish(self) -> None:
+        if self._shutdown.is_set() and self._busy.locked():
+            self.stop_motion("shutdown")
+        self.wait_idle(timeout_s=30.0)
+        self._shutdown.set()
+        closer = getattr(self.handler, "close", None)
+        if callable(closer):
+            try:
+                closer()  # the agent homes / stops its arm
+            except Exception as exc:
+                log.error("closing the handler: %s", exc)
+        self.speech.close()
+        self.sink.close()
+        self.source.close()
+        if self.control is not None:
+            self.control.close()
+        self._publish(force=True)
