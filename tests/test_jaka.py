@@ -259,3 +259,18 @@ def test_state_port_streams_get_data_fields(emu: JakaEmulator) -> None:
         while not got:
             got = stream.feed(s.recv(65536))
     assert {"len", "actual_position", "inpos", "protective_stop"} <= set(got[0])
+
+
+def test_tilted_calibration_pose_and_tool_matrix(emu: JakaEmulator) -> None:
+    with make_arm(emu) as arm:
+        arm.move_tilted(Pose(0.4, 0.0, 0.3, 0.0), 20.0, -10.0)
+        assert sent(emu, "moveL")[-1]["cartPosition"] == pytest.approx(
+            [400.0, 0.0, 300.0, -160.0, -10.0, 0.0]
+        )
+        T = arm.tool_matrix()
+        assert [T[0][3], T[1][3], T[2][3]] == pytest.approx([0.4, 0.0, 0.3])
+        assert T[2][2] == pytest.approx(-math.cos(math.radians(20)) * math.cos(math.radians(10)))
+        with pytest.raises(ArmError, match="tilt beyond 30"):
+            arm.move_tilted(Pose(0.4, 0.0, 0.3), 45.0, 0.0)
+        with pytest.raises(WorkspaceError):
+            arm.move_tilted(Pose(0.4, 0.0, -0.3), 10.0, 0.0)

@@ -28,6 +28,7 @@ from pfea_cli.robots.jaka_protocol import (
     JakaCommandError,
     JakaConnection,
     JakaError,
+    cart_to_matrix,
     cart_to_pose,
     joints_to_rad,
     m_to_mm,
@@ -39,6 +40,7 @@ log = logging.getLogger(__name__)
 
 T = TypeVar("T")
 MOTIONS = ("linear", "joint")
+MAX_TILT_DEG = 30.0
 
 
 class JakaArm:
@@ -135,10 +137,22 @@ class JakaArm:
         self.move_to(self.home_pose)
 
     def move_to(self, target: Pose, speed: float | None = None) -> Pose:
+        return self._move(target, speed, (0.0, 0.0))
+
+    def move_tilted(
+        self, target: Pose, tilt_x_deg: float, tilt_y_deg: float, speed: float | None = None
+    ) -> Pose:
+        """Like move_to, with the tool leaning up to MAX_TILT_DEG off vertical (calibration
+        poses: hand-eye needs rotations about two axes, yaw alone is degenerate)."""
+        if max(abs(tilt_x_deg), abs(tilt_y_deg)) > MAX_TILT_DEG:
+            raise ArmError(f"tilt beyond {MAX_TILT_DEG:g} degrees refused; use a smaller tilt")
+        return self._move(target, speed, (tilt_x_deg, tilt_y_deg))
+
+    def _move(self, target: Pose, speed: float | None, tilt: tuple[float, float]) -> Pose:
         pose, v = self.limits.apply(target, speed)  # refuses before anything is sent
         self._stop.clear()
         s = self.settings
-        cart = pose_to_cart(pose, s.tool_yaw_offset_deg)
+        cart = pose_to_cart(pose, s.tool_yaw_offset_deg, tilt)
 
         def send(c: JakaConnection) -> None:
             if s.motion == "joint":
@@ -246,6 +260,12 @@ class JakaArm:
     def tool_pose(self) -> Pose:
         cart = self._run("read tool pose", lambda c: c.request("get_tcp_pos")["tcp_pos"])
         return cart_to_pose(cart, self.settings.tool_yaw_offset_deg)
+
+    def tool_matrix(self) -> list[list[float]]:
+        """4x4 tool_to_base (metres), full orientation: the gripper pose for hand-eye."""
+        return cart_to_matrix(
+            self._run("read tool pose", lambda c: c.request("get_tcp_pos")["tcp_pos"])
+        )
 
     def joint_positions(self) -> tuple[float, ...]:
         """Joint angles, radians."""

@@ -89,13 +89,20 @@ def deg_to_rad(value: float) -> float:
 
 
 def _wrap_deg(angle: float) -> float:
-    return (angle + 180.0) % 360.0 - 180.0
+    """Into (-180, 180]: straight down stays rx = 180, as JAKA's pendant shows it."""
+    return -((-angle + 180.0) % 360.0 - 180.0)
 
 
-def pose_to_cart(pose: Pose, yaw_offset_deg: float = 0.0) -> list[float]:
-    """pfea Pose (m, rad, tool down) -> JAKA cartPosition [x, y, z, rx, ry, rz] in mm / deg."""
+def pose_to_cart(
+    pose: Pose, yaw_offset_deg: float = 0.0, tilt_deg: tuple[float, float] = (0.0, 0.0)
+) -> list[float]:
+    """pfea Pose (m, rad, tool down) -> JAKA cartPosition [x, y, z, rx, ry, rz] in mm / deg.
+
+    `tilt_deg` leans the tool away from straight down (added to rx, ry), for calibration poses.
+    """
     rz = _wrap_deg(rad_to_deg(pose.yaw) + yaw_offset_deg)
-    return [m_to_mm(pose.x), m_to_mm(pose.y), m_to_mm(pose.z), DOWN_RX_DEG, DOWN_RY_DEG, rz]
+    rx = _wrap_deg(DOWN_RX_DEG + tilt_deg[0])
+    return [m_to_mm(pose.x), m_to_mm(pose.y), m_to_mm(pose.z), rx, DOWN_RY_DEG + tilt_deg[1], rz]
 
 
 def rotation_from_rpy_deg(rx: float, ry: float, rz: float) -> list[list[float]]:
@@ -125,6 +132,12 @@ def cart_to_pose(cart: list[float], yaw_offset_deg: float = 0.0) -> Pose:
     return Pose(
         mm_to_m(cart[0]), mm_to_m(cart[1]), mm_to_m(cart[2]), math.radians(_wrap_deg(yaw_deg))
     )
+
+
+def cart_to_matrix(cart: list[float]) -> list[list[float]]:
+    """JAKA [x, y, z, rx, ry, rz] (mm, deg) -> 4x4 tool_to_base, metres."""
+    r = rotation_from_rpy_deg(cart[3], cart[4], cart[5])
+    return [[*r[i], mm_to_m(cart[i])] for i in range(3)] + [[0.0, 0.0, 0.0, 1.0]]
 
 
 def joints_to_deg(joints_rad: list[float] | tuple[float, ...]) -> list[float]:
