@@ -274,3 +274,16 @@ def test_tilted_calibration_pose_and_tool_matrix(emu: JakaEmulator) -> None:
             arm.move_tilted(Pose(0.4, 0.0, 0.3), 45.0, 0.0)
         with pytest.raises(WorkspaceError):
             arm.move_tilted(Pose(0.4, 0.0, -0.3), 10.0, 0.0)
+
+
+def test_emergency_stop_mid_move_and_power_off(emu: JakaEmulator) -> None:
+    with make_arm(emu) as arm:
+        timer = threading.Timer(0.05, lambda: setattr(emu.arm, "emergency_stop", True))
+        timer.start()
+        with pytest.raises(ArmError, match="emergency stop pressed during the move"):
+            arm.move_to(Pose(0.8, 0.4, 0.05), speed=0.05)
+        timer.join()
+        emu.arm.emergency_stop = False
+        arm.power_off()
+        assert [r["cmdName"] for r in emu.requests][-2:] == ["disable_robot", "power_off"]
+        assert not emu.arm.powered
