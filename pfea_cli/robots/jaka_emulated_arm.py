@@ -62,6 +62,8 @@ class EmulatedArm:
     # --- motion ---
 
     def tcp(self, now: float) -> list[float]:
+        if self.emergency_stop and self.frozen is None:
+            self.frozen = self._interp(now)  # an e-stop halts the motion where it is
         if self.frozen is not None:
             return list(self.frozen)
         if self.halt_at is not None and now >= self.halt_at:
