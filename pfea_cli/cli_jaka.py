@@ -19,6 +19,12 @@ def register(app: typer.Typer) -> None:
         speed_scale: float = typer.Option(
             1.0, "--speed-scale", help="run moves this many times faster than commanded"
         ),
+        split_replies: int = typer.Option(
+            0, "--split-replies", help="send replies in chunks of N bytes (framing test)"
+        ),
+        merge_replies: bool = typer.Option(
+            False, "--merge-replies", help="resend the previous reply with each reply"
+        ),
     ) -> None:
         """Serve JAKA's TCP JSON protocol over a kinematic arm, on loopback only."""
         from pfea_cli.robots.jaka_emulator import LOOPBACK, JakaEmulator
@@ -30,6 +36,8 @@ def register(app: typer.Typer) -> None:
                 cfg.jaka.command_port if port < 0 else port,
                 cfg.jaka.state_port if state_port < 0 else state_port,
                 speed_scale=speed_scale,
+                split_replies=split_replies,
+                merge_replies=merge_replies,
             )
         except (OSError, ValueError) as exc:
             cli_common.fail(str(exc))
