@@ -49,15 +49,17 @@ class Fault:
             raise ValueError(f"unknown fault kind {self.kind!r}; known: {', '.join(FAULT_KINDS)}")
 
 
-def _require_loopback(host: str) -> None:
+def _loopback(host: str) -> str:
+    host = LOOPBACK if host == "localhost" else host
     try:
-        ok = ipaddress.ip_address(host).is_loopback
+        ok = ipaddress.ip_address(host).version == 4 and ipaddress.ip_address(host).is_loopback
     except ValueError:
-        ok = host == "localhost"
+        ok = False
     if not ok:
         raise ValueError(
             f"the JAKA emulator only listens on loopback; got host {host!r}, use 127.0.0.1"
         )
+    return host
 
 
 class JakaEmulator:
@@ -75,8 +77,7 @@ class JakaEmulator:
         reach_mm: float = 1000.0,
         state_period_s: float = 0.1,
     ) -> None:
-        _require_loopback(host)
-        self.host = host
+        self.host = _loopback(host)
         self.split_replies = split_replies
         """Send each reply in chunks of this many bytes (0: whole)."""
         self.merge_replies = merge_replies
@@ -91,7 +92,11 @@ class JakaEmulator:
         self._clients: set[socket.socket] = set()
         self._clients_lock = threading.Lock()
         self._cmd_sock = self._listen(command_port)
-        self._state_sock = self._listen(state_port) if state_port >= 0 else None
+        try:
+            self._state_sock = self._listen(state_port) if state_port >= 0 else None
+        except OSError:
+            self._cmd_sock.close()
+            raise
         self.command_port = self._cmd_sock.getsockname()[1]
         self.state_port = self._state_sock.getsockname()[1] if self._state_sock else -1
 
