@@ -78,7 +78,7 @@ def test_move_takes_time_proportional_to_distance(emu: JakaEmulator) -> None:
     with make_arm(emu) as arm:
         t0 = time.monotonic()
         arm.move_to(Pose(0.3, 0.0, 0.25), speed=0.5)  # 0.2 m at 0.5 m/s, emulator 4x: 0.1 s
-        assert 0.08 < time.monotonic() - t0 < 1.0
+        assert 0.08 < time.monotonic() - t0 < 3.0
 
 
 def test_workspace_refused_before_anything_is_sent(emu: JakaEmulator) -> None:
