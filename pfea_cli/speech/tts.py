@@ -106,9 +106,11 @@ def build_speaker(voice: Voice, settings: TtsSettings | None = None) -> Speaker:
 
 
 def open_speaker(name: str, settings: TtsSettings) -> Speaker:
-    """The named voice, else `tts.fallback_voice` (with a warning saying why)."""
+    """The named voice, else `tts.fallback_voice` when the voice exists but its engine cannot
+    load (with a warning saying why). A misspelt voice name is an error, not a fallback."""
+    voice = load_voice(name, settings)
     try:
-        return build_speaker(load_voice(name, settings), settings)
+        return build_speaker(voice, settings)
     except TtsError as exc:
         fallback = settings.fallback_voice
         if not fallback or fallback == name:
