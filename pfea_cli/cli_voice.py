@@ -161,12 +161,18 @@ def register(app: typer.Typer) -> None:
                     hints=_hints(handler),
                     on_status=lambda s: live.update(_status_line(s)),
                 )
-                for sig in (signal.SIGINT, signal.SIGTERM):
-                    signal.signal(sig, lambda *_: daemon.shutdown())
+                previous = {
+                    sig: signal.signal(sig, lambda *_: daemon.shutdown())
+                    for sig in (signal.SIGINT, signal.SIGTERM)
+                }
                 console.print(
                     f"control socket {sock}; `pfea send TEXT`, `pfea stop`, `pfea shutdown`"
                 )
-                status = daemon.run(exit_at_end=wav is None)
+                try:
+                    status = daemon.run()  # a microphone never ends; a --wav does
+                finally:
+                    for sig, handler_ in previous.items():
+                        signal.signal(sig, handler_)
         console.print(f"stopped: {status.commands} commands, {status.errors} errors")
 
     @app.command()
