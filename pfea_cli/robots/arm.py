@@ -23,7 +23,8 @@ class WorkspaceError(ArmError):
 
 @dataclass(frozen=True)
 class Pose:
-    """Tool pose: position in metres, gripper pointing straight down, rotated by `yaw` radians."""
+    """Tool pose: position in metres, gripper pointing straight down; its fingers close along the
+    world direction at angle `yaw` radians from the x axis."""
 
     x: float
     y: float

@@ -1,0 +1,132 @@
+"""The object catalog (catalog.toml): the facts pfea knows about each object, as data."""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+CATALOG_PATH = Path(__file__).with_name("catalog.toml")
+SHAPES = {"box", "prism", "cylinder", "sphere", "ellipsoid", "capsule", "compound", "bowl", "tray", "plate"}
+CATEGORY_WORDS = {
+    "letter": ("letter", "letters", "letter block", "letter blocks"),
+    "block": ("block", "blocks", "cube", "cubes", "object", "objects", "shape", "shapes"),
+    "bowl": ("bowl", "bowls"),
+    "fruit": ("fruit", "fruits", "food"),
+    "plate": ("plate", "plates", "dish", "dishes"),
+    "snack": ("snack", "snacks"),
+    "daily": ("daily-use item", "daily-use items", "daily item", "daily items", "toiletries", "item", "items"),
+    "tool": ("tool", "tools"),
+    "box": ("box", "boxes"),
+}
+
+
+class CatalogError(ValueError):
+    pass
+
+
+@dataclass(frozen=True)
+class Entry:
+    name: str
+    label: str
+    category: str
+    color: str
+    shape: str
+    rgb: tuple[float, float, float]
+    dims: dict[str, Any]
+    sides: int | None = None
+    letter: str | None = None
+    symmetric: bool | None = None
+    container: bool = False
+    aliases: tuple[str, ...] = ()
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def footprint_m(self) -> tuple[float, float]:
+        """Full extents in x, y (local frame) — for layout."""
+        d = self.dims
+        if self.shape in ("box", "tray"):
+            return (d["size"][0], d["size"][1])
+        if self.shape in ("prism", "cylinder", "sphere", "bowl", "plate"):
+            r = d["radius"]
+            return (2 * r, 2 * r)
+        if self.shape == "ellipsoid":
+            return (2 * d["size"][0], 2 * d["size"][1])
+        if self.shape == "capsule":
+            return (d["length"] + 2 * d["radius"], 2 * d["radius"])
+        xs = [abs(px) + w / 2 for px, _, _, w, _, _ in d["parts"]]
+        ys = [abs(py) + ln / 2 for _, py, _, _, ln, _ in d["parts"]]
+        return (2 * max(xs), 2 * max(ys))
+
+    def attributes(self) -> dict[str, Any]:
+        a: dict[str, Any] = {"container": self.container, "shape": self.shape}
+        if self.sides is not None:
+            a["sides"] = self.sides
+            a["corners"] = self.sides
+        if self.letter is not None:
+            a["letter"] = self.letter
+        if self.symmetric is not None:
+            a["symmetric"] = self.symmetric
+        a["size_m"] = round(max(self.footprint_m), 3)
+        return a
+
+
+_KNOWN = {"label", "category", "color", "shape", "sides", "letter", "symmetric", "container", "aliases",
+          "size", "radius", "height", "length", "parts", "wall"}
+
+
+def _entry(name: str, raw: dict[str, Any], colors: dict[str, list[float]]) -> Entry:
+    unknown = set(raw) - _KNOWN
+    if unknown:
+        raise CatalogError(f"catalog object '{name}': unknown field(s) {sorted(unknown)}")
+    for key in ("label", "category", "color", "shape"):
+        if key not in raw:
+            raise CatalogError(f"catalog object '{name}' needs '{key}'")
+    if raw["shape"] not in SHAPES:
+        raise CatalogError(f"catalog object '{name}': shape '{raw['shape']}' is not one of {sorted(SHAPES)}")
+    if raw["color"] not in colors:
+        raise CatalogError(f"catalog object '{name}': colour '{raw['color']}' is not in [colors]")
+    dims = {k: raw[k] for k in ("size", "radius", "height", "length", "parts", "wall") if k in raw}
+    sides = raw.get("sides")
+    if raw["shape"] == "prism" and sides is None:
+        raise CatalogError(f"catalog object '{name}': a prism needs 'sides'")
+    if raw["shape"] == "prism":
+        dims["sides"] = sides
+    return Entry(
+        name=name,
+        label=raw["label"],
+        category=raw["category"],
+        color=raw["color"],
+        shape=raw["shape"],
+        rgb=tuple(colors[raw["color"]]),  # type: ignore[arg-type]
+        dims=dims,
+        sides=sides,
+        letter=raw.get("letter"),
+        symmetric=raw.get("symmetric"),
+        container=bool(raw.get("container", False)),
+        aliases=tuple(raw.get("aliases", ())),
+    )
+
+
+def load_catalog(path: Path = CATALOG_PATH) -> dict[str, Entry]:
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise CatalogError(f"{path}: {exc}") from None
+    colors = data.get("colors", {})
+    objects = data.get("objects", {})
+    return {name: _entry(name, raw, colors) for name, raw in objects.items()}
+
+
+@lru_cache(maxsize=1)
+def catalog() -> dict[str, Entry]:
+    return load_catalog()
+
+
+def get(name: str) -> Entry:
+    cat = catalog()
+    if name not in cat:
+        raise CatalogError(f"unknown object '{name}'; known: {', '.join(sorted(cat))}")
+    return cat[name]

@@ -1,0 +1,231 @@
+"""The vlamove skill library: what generated programs may call (see agent/brain.SKILL_API).
+
+Skills get an Arm and a Detector, never the simulator. Each one looks (detector), grounds its
+object phrases, moves through the arm (whose safety limits apply to every target), and returns a
+SkillResult: expected failures (not visible, ambiguous, slipped, unreachable) are results, not
+exceptions. After a grasp the arm lifts, moves, places and returns home, as in the paper.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from pfea_cli.messages import ObjectView, Observation, SkillResult
+from pfea_cli.perception.detect import Detector
+from pfea_cli.perception.grounding import GroundingError, ground
+from pfea_cli.robots.arm import Arm, ArmError, Pose
+
+log = logging.getLogger(__name__)
+
+RELEASE_GAP_M = 0.012
+"""The held object's bottom is this far above the surface when the fingers open."""
+WALL_MARGIN_M = 0.015
+
+
+@dataclass
+class _Held:
+    view: ObjectView
+    grasp_height_m: float
+    """TCP height above the object's bottom at the grasp."""
+
+
+def grasp_yaw(view: ObjectView) -> float:
+    """Close the fingers across the footprint's narrow axis."""
+    return view.yaw + math.pi / 2
+
+
+class Skills:
+    def __init__(self, arm: Arm, detector: Detector, say: Callable[[str], None] | None = None,
+                 approach_m: float = 0.12) -> None:
+        self.arm = arm
+        self.detector = detector
+        self._say = say or (lambda text: None)
+        self.approach_m = approach_m
+        self.held: _Held | None = None
+        self.last_obs: Observation | None = None
+        self.pick_obs: Observation | None = None
+        """What the camera saw before the current grasp (arm at home)."""
+        self.calls: list[SkillResult] = []
+
+    # ------------------------------------------------------------------ API
+
+    def pick_place(self, obj: str, target: str) -> SkillResult:
+        picked = self.pick(obj)
+        if not picked.ok:
+            return self._record(SkillResult("pick_place", (obj, target), False, picked.message))
+        placed = self.place(target)
+        return self._record(SkillResult("pick_place", (obj, target), placed.ok, placed.message))
+
+    def stack_on(self, obj: str, base: str) -> SkillResult:
+        picked = self.pick(obj)
+        if not picked.ok:
+            return self._record(SkillResult("stack_on", (obj, base), False, picked.message))
+        placed = self._place(base, stack=True, skill="stack_on")
+        return self._record(SkillResult("stack_on", (obj, base), placed.ok, placed.message))
+
+    def pick(self, obj: str) -> SkillResult:
+        args = (obj,)
+        if self.held is not None:
+            return self._fail("pick", args, f"I am already holding the {self.held.view.label}")
+        obs = self.pick_obs = self._look()
+        try:
+            view = ground(obj, obs)
+        except GroundingError as exc:
+            return self._fail("pick", args, str(exc))
+        if view.is_container:
+            return self._fail("pick", args, f"the {view.label} is a container; I only move the things in it")
+        bottom, top = view.aabb_min[2], view.aabb_max[2]
+        height = max(top - bottom, 0.01)
+        grasp_z = max(bottom + height / 2, top - 0.03, 0.012)
+        yaw = grasp_yaw(view)
+        x, y = view.position[0], view.position[1]
+        try:
+            self.arm.open_gripper()
+            self.arm.move_to(Pose(x, y, top + self.approach_m, yaw))
+            self.arm.move_to(Pose(x, y, grasp_z, yaw), speed=0.25)
+            grasped = self.arm.close_gripper()
+            self.arm.move_to(Pose(x, y, top + self.approach_m, yaw), speed=0.25)
+        except ArmError as exc:
+            self._safe_home()
+            return self._fail("pick", args, f"could not reach the {view.label}: {exc}")
+        if not grasped or not self.arm.holding():
+            self.arm.open_gripper()
+            self._safe_home()
+            return self._fail("pick", args, f"the grasp on the {view.label} slipped")
+        self.held = _Held(view, grasp_z - bottom)
+        return self._record(SkillResult("pick", args, True, f"picked up the {view.label}"))
+
+    def place(self, target: str) -> SkillResult:
+        return self._place(target, stack=False, skill="place")
+
+    def home(self) -> SkillResult:
+        try:
+            self.arm.home()
+        except ArmError as exc:
+            return self._fail("home", (), f"could not go home: {exc}")
+        return self._record(SkillResult("home", (), True, "went home"))
+
+    def open_gripper(self) -> SkillResult:
+        self.arm.open_gripper()
+        self.held = None
+        return self._record(SkillResult("open_gripper", (), True, "opened the gripper"))
+
+    def close_gripper(self) -> SkillResult:
+        holding = self.arm.close_gripper()
+        return self._record(SkillResult("close_gripper", (), True, "closed the gripper" + (" on something" if holding else "")))
+
+    def say(self, text: str) -> SkillResult:
+        self._say(text)
+        return self._record(SkillResult("say", (text,), True, text))
+
+    # ------------------------------------------------------------------ internals
+
+    def _place(self, target: str, stack: bool, skill: str) -> SkillResult:
+        args = (target,)
+        if self.held is None:
+            return self._fail(skill, args, "I am not holding anything to put down")
+        held = self.held
+        obs = self._look()
+        try:
+            view = ground(target, obs, exclude=(held.view.name,))
+        except GroundingError as exc:
+            # The raised arm can hide the target from a fixed camera: fall back to the view
+            # taken before the grasp, when the arm was home.
+            try:
+                if self.pick_obs is None or exc.candidates:
+                    raise
+                obs = self.pick_obs
+                view = ground(target, obs, exclude=(held.view.name,))
+            except GroundingError as exc2:
+                self._put_back(held)
+                return self._fail(skill, args, str(exc2))
+        if stack or not view.is_container:
+            x, y = view.position[0], view.position[1]
+            surface = view.aabb_max[2]
+            yaw = grasp_yaw(view) if abs(_wrap(grasp_yaw(view) - self.arm.tool_pose().yaw)) < math.pi / 4 else self.arm.tool_pose().yaw
+            relation = "on"
+        else:
+            x, y = free_spot(view, obs, held.view)
+            surface = view.aabb_min[2] + 0.008
+            yaw = self.arm.tool_pose().yaw
+            relation = "on" if view.category == "plate" else "in"
+        release_z = surface + held.grasp_height_m + RELEASE_GAP_M
+        try:
+            self.arm.move_to(Pose(x, y, max(release_z, view.aabb_max[2]) + self.approach_m, yaw))
+            if not self.arm.holding():
+                self.held = None
+                self._safe_home()
+                return self._fail(skill, args, f"I dropped the {held.view.label} on the way")
+            self.arm.move_to(Pose(x, y, release_z, yaw), speed=0.2)
+            self.arm.open_gripper()
+            self.held = None
+            self.arm.move_to(Pose(x, y, max(release_z, view.aabb_max[2]) + self.approach_m, yaw), speed=0.3)
+            self.arm.home()
+        except ArmError as exc:
+            self.arm.open_gripper()
+            self.held = None
+            self._safe_home()
+            return self._fail(skill, args, f"could not put the {held.view.label} {relation} the {view.label}: {exc}")
+        verb = "stacked" if stack else "placed"
+        return self._record(SkillResult(skill, args, True, f"{verb} the {held.view.label} {relation} the {view.label}"))
+
+    def _put_back(self, held: _Held) -> None:
+        """Target not found: set the object down where it was instead of keeping it in the air."""
+        v = held.view
+        try:
+            self.arm.move_to(Pose(v.position[0], v.position[1], v.aabb_min[2] + held.grasp_height_m + RELEASE_GAP_M,
+                                  self.arm.tool_pose().yaw), speed=0.2)
+        except ArmError:
+            pass
+        self.arm.open_gripper()
+        self.held = None
+        self._safe_home()
+
+    def _look(self) -> Observation:
+        self.last_obs = self.detector.observe()
+        return self.last_obs
+
+    def _safe_home(self) -> None:
+        try:
+            self.arm.home()
+        except ArmError as exc:
+            log.warning("could not return home: %s", exc)
+
+    def _record(self, result: SkillResult) -> SkillResult:
+        self.calls.append(result)
+        return result
+
+    def _fail(self, skill: str, args: tuple, message: str) -> SkillResult:
+        return self._record(SkillResult(skill, args, False, message))
+
+
+def _wrap(a: float) -> float:
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+def free_spot(container: ObjectView, obs: Observation, held: ObjectView) -> tuple[float, float]:
+    """The point inside the container's footprint farthest from what is already in it."""
+    from pfea_cli.sim.goals import _inside, footprint
+
+    poly = footprint(container)
+    r = max(held.aabb_max[0] - held.aabb_min[0], held.aabb_max[1] - held.aabb_min[1]) / 2
+    margin = WALL_MARGIN_M + min(r, 0.05)
+    xs = [pt[0] for pt in poly]
+    ys = [pt[1] for pt in poly]
+    cx, cy = container.position[0], container.position[1]
+    others = [o for o in obs.objects if o.name not in (container.name, held.name) and _inside(o.position[:2], poly)]
+    best, best_score = (cx, cy), -1.0
+    for gx in np.linspace(min(xs), max(xs), 13):
+        for gy in np.linspace(min(ys), max(ys), 13):
+            if not _inside((gx, gy), poly, margin=margin):
+                continue
+            clear = min((math.hypot(gx - o.position[0], gy - o.position[1]) for o in others), default=1.0)
+            score = min(clear, 0.2) - 0.05 * math.hypot(gx - cx, gy - cy)
+            if score > best_score:
+                best, best_score = (float(gx), float(gy)), score
+    return best
