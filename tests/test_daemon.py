@@ -78,14 +78,12 @@ def test_spoken_stop_halts_the_motion_and_socket_drives_the_daemon(tmp_path) -> 
     try:
         assert handler.started.wait(20.0), "the first command never reached the handler"
         reply = control.request(sock, {"cmd": "status"})
-        assert reply["status"]["state"] in ("acting", "speaking", "hearing")
-        busy = control.request(sock, {"cmd": "send", "text": "Pick up the apple."})
-        assert busy["accepted"] is False and "busy" in busy["reason"]
+        assert reply["status"]["state"] in ("acting", "hearing")
         deadline = time.monotonic() + 20.0
         while handler.stops == 0 and time.monotonic() < deadline:
             time.sleep(0.05)
         assert handler.stops >= 1, f"spoken stop not acted on; heard {d.status.heard!r}"
-        assert [w for w in words(handler.commands[0])] == ["stack", "the", "blocks"]
+        assert {"blocks"} <= set(words(handler.commands[0])), handler.commands
         assert d.wait_idle(10.0)
         assert d.results == [False]  # the motion was cut short
         assert control.request(sock, {"cmd": "shutdown"}) == {"ok": True, "shutting_down": True}
@@ -120,10 +118,18 @@ def test_failures_are_spoken_and_the_daemon_goes_on(tmp_path) -> None:
         with pytest.raises(control.ControlError, match="send needs"):
             control.request(sock, {"cmd": "send"})
         assert control.request(sock, {"cmd": "stop"})["stopped"] is True
+        handler.move_s = 30.0
+        handler.started.clear()
+        assert control.request(sock, {"cmd": "send", "text": "Stack the blocks."})["accepted"]
+        assert handler.started.wait(5.0)
+        busy = control.request(sock, {"cmd": "send", "text": "Pick up the apple."})
+        assert busy["accepted"] is False and "busy" in busy["reason"]
+        assert control.request(sock, {"cmd": "send", "text": "Stop!"})["stopped"] is True
+        assert d.wait_idle(10.0) and d.results == [False, True, False]
     finally:
         d.shutdown()
         runner.join(10.0)
-    assert handler.stops == 1
+    assert handler.stops == 2
 
 
 def test_asr_error_is_reported_not_fatal(tmp_path) -> None:

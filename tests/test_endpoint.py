@@ -161,3 +161,16 @@ def test_wrong_rate_is_a_clear_error() -> None:
     ep = Endpointer(AudioSettings())
     with pytest.raises(ValueError, match="resample"):
         ep.feed(AudioChunk(np.zeros(10, dtype=np.float32), 8000))
+
+
+def test_gate_closing_mid_utterance_hands_on_what_was_said(rng) -> None:
+    ep = Endpointer(AudioSettings())
+    sig = np.concatenate([noise(1.0, -60, rng), speechlike(0.8, -20, rng), noise(3.0, -60, rng)])
+    out = []
+    step = 800
+    for i in range(0, len(sig), step):
+        now = i / RATE
+        ep.hold(now >= 1.6)  # pfea starts talking 0.6 s into the person's command
+        out += ep.feed(AudioChunk(sig[i : i + step], RATE, start_s=now))
+    assert len(out) == 1
+    assert out[0].end_s == pytest.approx(1.6, abs=0.05)

@@ -75,6 +75,7 @@ class Endpointer:
         self._trail_len = 0
         self._loud_s = 0.0
         self._held = False
+        self._ready: list[Utterance] = []
         self._release_pending = False
         self._open_at = 0.0
 
@@ -83,14 +84,17 @@ class Endpointer:
     def hold(self, closed: bool) -> None:
         """Close the gate (pfea is speaking) or open it again after `echo_tail_s` of stream time.
 
-        While closed nothing triggers and a half-heard utterance is dropped: it would be pfea's
-        own voice, or a person talking over it.
+        While closed nothing triggers. Speech in progress when the gate closes is ended there and
+        handed on by the next feed() (if long enough): it was said before pfea began to talk, and
+        it may well be "stop".
         """
         if closed and not self._held:
             self._held = True
             if self.state in (State.SPEAKING, State.TRAILING):
-                log.debug("gate closed mid-utterance; dropping it")
-                self._reset_to_quiet()
+                end = self._speech_end_s if self.state is State.TRAILING else self._t
+                utt = self._finish(end)
+                if utt is not None:
+                    self._ready.append(utt)
         elif not closed and self._held:
             self._held = False
             self._release_pending = True
@@ -112,7 +116,7 @@ class Endpointer:
             self._t_known = True
         samples = np.asarray(chunk.samples, dtype=np.float32).reshape(-1)
         self._pending = np.concatenate([self._pending, samples]) if len(self._pending) else samples
-        out: list[Utterance] = []
+        out, self._ready = self._ready, []
         n = self.frame_len
         while len(self._pending) >= n:
             frame, self._pending = self._pending[:n], self._pending[n:]

@@ -159,6 +159,8 @@ class WhisperTranscriber:
                 language=language,
                 beam_size=self.settings.beam_size,
                 initial_prompt=prompt,
+                # no sampling fallback: the same audio always gives the same command
+                temperature=0.0,
                 condition_on_previous_text=False,
                 vad_filter=False,
             )
