@@ -173,6 +173,7 @@ class AudioSettings:
     device: str = ""
     """sounddevice input device name or index; empty: the system default."""
     output_device: str = ""
+    """sounddevice output device name or index; empty: the system default."""
     chunk_s: float = 0.032
     """Seconds of audio per chunk handed to the endpointer."""
     calibration_s: float = 1.0
@@ -184,9 +185,11 @@ class AudioSettings:
     threshold_floor_dbfs: float = -50.0
     """Never trigger below this level, dBFS."""
     pre_roll_s: float = 0.3
+    """Audio kept from before the trigger so the first syllable is not cut, seconds."""
     min_utterance_s: float = 0.3
     """Utterances loud for less than this in total (clicks, knocks) are ignored, seconds."""
     max_utterance_s: float = 20.0
+    """Longer speech is cut here and handed on; the noise floor is then re-measured, seconds."""
     recalibrate_after_s: float = 30.0
     """Re-measure the noise floor after this many seconds of quiet."""
     echo_tail_s: float = 0.3
@@ -205,7 +208,17 @@ class AsrSettings:
     beam_size: int = 1
     bias_with_scene: bool = True
     """Pass the visible objects' names to the engine (prompt / post-correction)."""
-    """sounddevice output device name or index; empty: the system default."""
+    device: str = "cpu"
+    """'cpu' or 'cuda' (faster-whisper, sensevoice)."""
+    compute_type: str = "int8"
+    """faster-whisper CTranslate2 compute type: 'int8', 'float32', 'int8_float16' ..."""
+    threads: int = 0
+    """CPU threads for the engine; 0: the engine's default."""
+    cache_dir: str = ""
+    """Where the embedded Whisper base weights are joined once; empty: $XDG_CACHE_HOME/pfea (or
+    ~/.cache/pfea)."""
+    use_itn: bool = True
+    """sensevoice: inverse text normalisation (punctuation, digits)."""
 
 
 @dataclass(frozen=True)
@@ -215,16 +228,26 @@ class TtsSettings:
     voices_dir: str = ""
     """Directory with voice files; empty: the repository's voices/."""
     speak_steps: bool = True
+    """Speak each step's result as the agent reports it (the final summary is always spoken)."""
+    fallback_voice: str = "espeak"
+    """Voice used when the chosen one cannot be loaded; empty: none."""
+    gap_s: float = 0.25
+    """Silence between queued sentences, seconds."""
+    timeout_s: float = 30.0
+    """CosyVoice server: seconds to wait for the connection and for each chunk of audio."""
 
 
-    """Audio kept from before the trigger so the first syllable is not cut, seconds."""
 @dataclass(frozen=True)
 class DaemonSettings:
     socket_path: str = ""
-    """Longer speech is cut here and handed on; the noise floor is then re-measured, seconds."""
     """Unix control socket; empty: $XDG_RUNTIME_DIR/pfea.sock (or /tmp/pfea-$UID.sock)."""
     scene: int = 5
+    """Simulated scene the agent acts in (`pfea listen --scene`)."""
     seed: int = 0
+    stop_words: tuple[str, ...] = ("stop", "halt", "freeze")
+    """A transcript made only of these (plus filler like 'now', 'please') halts the arm."""
+    socket_timeout_s: float = 5.0
+    """Control socket clients wait this long for the daemon's reply, seconds."""
 
 
 @dataclass(frozen=True)
@@ -240,17 +263,6 @@ class Config:
     sim: SimSettings = field(default_factory=SimSettings)
     camera: CameraSettings = field(default_factory=CameraSettings)
     arm: ArmSettings = field(default_factory=ArmSettings)
-    device: str = "cpu"
-    """'cpu' or 'cuda' (faster-whisper, sensevoice)."""
-    compute_type: str = "int8"
-    """faster-whisper CTranslate2 compute type: 'int8', 'float32', 'int8_float16' ..."""
-    threads: int = 0
-    """CPU threads for the engine; 0: the engine's default."""
-    cache_dir: str = ""
-    """Where the embedded Whisper base weights are joined once; empty: $XDG_CACHE_HOME/pfea (or
-    ~/.cache/pfea)."""
-    use_itn: bool = True
-    """sensevoice: inverse text normalisation (punctuation, digits)."""
     jaka: JakaSettings = field(default_factory=JakaSettings)
     perception: PerceptionSettings = field(default_factory=PerceptionSettings)
     agent: AgentSettings = field(default_factory=AgentSettings)
@@ -260,13 +272,6 @@ class Config:
     tts: TtsSettings = field(default_factory=TtsSettings)
     daemon: DaemonSettings = field(default_factory=DaemonSettings)
     bench: BenchSettings = field(default_factory=BenchSettings)
-    """Speak each step's result as the agent reports it (the final summary is always spoken)."""
-    fallback_voice: str = "espeak"
-    """Voice used when the chosen one cannot be loaded; empty: none."""
-    gap_s: float = 0.25
-    """Silence between queued sentences, seconds."""
-    timeout_s: float = 30.0
-    """CosyVoice server: seconds to wait for the connection and for each chunk of audio."""
 
 
 def _coerce(value: Any, hint: Any, where: str) -> Any:
@@ -274,12 +279,7 @@ def _coerce(value: Any, hint: Any, where: str) -> Any:
     if dataclasses.is_dataclass(hint):
         if not isinstance(value, dict):
             raise ConfigError(f"[{where}] must be a table")
-    """Simulated scene the agent acts in (`pfea listen --scene`)."""
         return _build(hint, value, where)
-    stop_words: tuple[str, ...] = ("stop", "halt", "freeze")
-    """A transcript made only of these (plus filler like 'now', 'please') halts the arm."""
-    socket_timeout_s: float = 5.0
-    """Control socket clients wait this long for the daemon's reply, seconds."""
     if origin is tuple:
         if not isinstance(value, (list, tuple)):
             raise ConfigError(f"{where} must be a list")
