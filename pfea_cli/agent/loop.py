@@ -1,0 +1,195 @@
+"""The PFEA feedback loop: observe -> plan -> convert -> sandbox -> execute -> evaluate -> re-plan.
+
+Bounded by `[agent] max_attempts`; every stage reports one line through `report` (printed by the
+CLI, spoken by the daemon). Generated code only ever runs through skills/sandbox.py.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from pfea_cli.agent.brain import Brain, BrainError
+from pfea_cli.messages import Observation, Plan, Program, SkillResult, Verdict
+from pfea_cli.perception.detect import Detector
+from pfea_cli.skills.sandbox import SandboxError, run_program
+
+log = logging.getLogger(__name__)
+
+Report = Callable[[str], None]
+
+
+@dataclass
+class Attempt:
+    plan: Plan
+    programs: list[Program] = field(default_factory=list)
+    results: list[SkillResult] = field(default_factory=list)
+    verdict: Verdict | None = None
+
+
+@dataclass
+class RunResult:
+    instruction: str
+    attempts: list[Attempt] = field(default_factory=list)
+    success: bool = False
+    message: str = ""
+    brain: str = ""
+    timings_ms: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def moved(self) -> bool:
+        return any(r.skill != "say" for a in self.attempts for r in a.results)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "instruction": self.instruction,
+            "brain": self.brain,
+            "success": self.success,
+            "message": self.message,
+            "attempts": [
+                {
+                    "plan": {"steps": [s.text for s in a.plan.steps], "expected_outcome": a.plan.expected_outcome,
+                             "goal": list(a.plan.goal), "message": a.plan.message},
+                    "programs": [p.source for p in a.programs],
+                    "results": [{"skill": r.skill, "args": list(r.args), "ok": r.ok, "message": r.message}
+                                for r in a.results],
+                    "verdict": None if a.verdict is None else {"success": a.verdict.success, "reason": a.verdict.reason},
+                }
+                for a in self.attempts
+            ],
+            "timings_ms": {k: round(v, 1) for k, v in self.timings_ms.items()},
+        }
+
+
+class AgentLoop:
+    def __init__(
+        self,
+        brain: Brain,
+        skills: Any,
+        detector: Detector,
+        max_attempts: int = 3,
+        report: Report | None = None,
+        fallback: Brain | None = None,
+        use_evaluator: bool = True,
+    ) -> None:
+        self.brain = brain
+        self.skills = skills
+        self.detector = detector
+        self.max_attempts = max(1, max_attempts)
+        self.report = report or (lambda line: None)
+        self.fallback = fallback
+        self.use_evaluator = use_evaluator
+        self.stopped = False
+
+    def _timed(self, result: RunResult, stage: str, fn: Callable[[], Any]) -> Any:
+        t = time.perf_counter()
+        try:
+            return fn()
+        finally:
+            result.timings_ms[stage] = result.timings_ms.get(stage, 0.0) + (time.perf_counter() - t) * 1000
+
+    def _think(self, result: RunResult, stage: str, fn: Callable[[Brain], Any]) -> Any:
+        """Call the brain; on an unreachable LLM switch to the fallback brain once and say so."""
+        try:
+            return self._timed(result, stage, lambda: fn(self.brain))
+        except BrainError as exc:
+            from pfea_cli.agent.llm import LlmUnavailable
+
+            if self.fallback is None or not isinstance(exc, LlmUnavailable):
+                raise
+            self.report(f"The {self.brain.name} brain is unreachable ({exc}); using the {self.fallback.name} brain.")
+            self.brain, self.fallback = self.fallback, None
+            result.brain = self.brain.name
+            return self._timed(result, stage, lambda: fn(self.brain))
+
+    def run(self, instruction: str) -> RunResult:
+        result = RunResult(instruction, brain=self.brain.name)
+        self.stopped = False
+        feedback = ""
+        for attempt_no in range(1, self.max_attempts + 1):
+            obs: Observation = self._timed(result, "observe", self.detector.observe)
+            try:
+                plan: Plan = self._think(result, "plan", lambda b: b.plan(instruction, obs, feedback))
+            except BrainError as exc:
+                result.message = f"I could not plan that: {exc}"
+                self.report(result.message)
+                return result
+            attempt = Attempt(plan)
+            result.attempts.append(attempt)
+            if not plan.steps:
+                result.message = plan.message or "I have no steps for that."
+                result.success = plan.message == "that is already done"
+                self.report(result.message[:1].upper() + result.message[1:])
+                return result
+            header = "Plan" if attempt_no == 1 else f"New plan (attempt {attempt_no})"
+            self.report(f"{header}: " + " ".join(f"{i}) {s.text}" for i, s in enumerate(plan.steps, 1)))
+            self._execute(result, attempt, obs, feedback)
+            if self.stopped:
+                result.message = "Stopped."
+                self.report(result.message)
+                return result
+            if not self.use_evaluator:
+                result.success = all(r.ok for r in attempt.results)
+                result.message = "Done." if result.success else "Some steps failed."
+                self.report(result.message)
+                return result
+            after: Observation = self._timed(result, "observe", self.detector.observe)
+            try:
+                verdict: Verdict = self._think(result, "evaluate", lambda b: b.evaluate(plan, after))
+            except BrainError as exc:
+                verdict = Verdict(False, f"the evaluator failed: {exc}")
+            attempt.verdict = verdict
+            if verdict.success:
+                result.success = True
+                result.message = f"Done: {verdict.reason}"
+                self.report(result.message)
+                return result
+            feedback = verdict.reason
+            more = attempt_no < self.max_attempts
+            self.report(f"Not done yet: {verdict.reason}." + (" Trying again." if more else ""))
+        result.message = f"I gave up after {self.max_attempts} attempts; still left: {feedback}"
+        self.report(result.message)
+        return result
+
+    def _execute(self, result: RunResult, attempt: Attempt, obs: Observation, feedback: str) -> None:
+        n = len(attempt.plan.steps)
+        for i, step in enumerate(attempt.plan.steps):
+            if self.stopped:
+                return
+            try:
+                program: Program = self._think(result, "convert", lambda b: b.convert(step, i, obs, feedback))
+            except BrainError as exc:
+                self.report(f"Step {i + 1} of {n}: I could not turn it into code ({exc}).")
+                continue
+            results = None
+            for retry in (0, 1):
+                try:
+                    results = self._timed(result, "execute", lambda: run_program(program.source, self.skills))
+                    break
+                except SandboxError as exc:
+                    log.info("sandbox rejected step %d: %s", i + 1, exc.reason)
+                    if retry:
+                        self.report(f"Step {i + 1} of {n}: refused unsafe code ({exc.reason}).")
+                        break
+                    try:
+                        program = self._think(result, "convert", lambda b: b.convert(step, i, obs, exc.reason))
+                    except BrainError as exc2:
+                        self.report(f"Step {i + 1} of {n}: I could not turn it into code ({exc2}).")
+                        break
+            attempt.programs.append(program)
+            if results is None:
+                continue
+            attempt.results += results
+            failed = next((r for r in results if not r.ok), None)
+            if failed is not None:
+                self.report(f"Step {i + 1} of {n}: {failed.message}.")
+            else:
+                last = [r for r in results if r.skill != "say"]
+                msg = last[-1].message if last else program.reply
+                self.report(f"Step {i + 1} of {n}: {msg[:1].upper() + msg[1:]}.")
+
+    def stop(self) -> None:
+        self.stopped = True

@@ -1,0 +1,97 @@
+"""AgentSession: one scene (sim or real arm) + brain + loop; what `pfea run` and the daemon drive."""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+
+from pfea_cli.agent.brain import Brain
+from pfea_cli.agent.loop import AgentLoop, RunResult
+from pfea_cli.agent.rules import RulesBrain
+from pfea_cli.config import Config
+from pfea_cli.sim.rig import Rig, make_rig
+from pfea_cli.sim.tasks import Task, find_task
+
+log = logging.getLogger(__name__)
+
+BRAINS = ("rules", "openai")
+
+
+class SessionError(ValueError):
+    """A session cannot be built (unknown brain, missing API key ...): one line naming the fix."""
+
+
+def make_brain(cfg: Config, name: str | None = None) -> Brain:
+    name = name or cfg.agent.brain
+    if name == "rules":
+        return RulesBrain()
+    if name == "openai":
+        from pfea_cli.agent.llm import LlmError
+        from pfea_cli.agent.openai_brain import OpenAIBrain
+
+        try:
+            return OpenAIBrain.from_config(cfg)
+        except LlmError as exc:
+            raise SessionError(str(exc)) from None
+    raise SessionError(f"unknown brain '{name}'; choose one of: {', '.join(BRAINS)} ([agent] brain)")
+
+
+class AgentSession:
+    def __init__(
+        self,
+        cfg: Config,
+        scene: int,
+        seed: int = 0,
+        task: Task | None = None,
+        brain: str | None = None,
+        gui: bool | None = None,
+        report: Callable[[str], None] | None = None,
+    ) -> None:
+        self.cfg = cfg
+        self.scene = scene
+        self.seed = seed
+        self.task = task
+        self.brain = make_brain(cfg, brain)
+        fallback = None
+        if self.brain.name != cfg.agent.fallback and cfg.agent.fallback:
+            fallback = make_brain(cfg, cfg.agent.fallback)
+        self.rig: Rig = make_rig(cfg, scene, seed, replace=task.replace if task else None, gui=gui)
+        self._report = report or (lambda line: None)
+        self.loop = AgentLoop(
+            self.brain, self.rig.skills, self.rig.detector, cfg.agent.max_attempts,
+            report=lambda line: self._report(line), fallback=fallback,
+        )
+
+    def run(self, instruction: str) -> RunResult:
+        return self.loop.run(instruction)
+
+    def true_goal_problems(self, instruction: str) -> list[str] | None:
+        """Problems with the simulator's true state for the matching paper task (None: no task)."""
+        task = self.task or find_task(instruction, self.scene)
+        if task is None:
+            return None
+        return self.rig.goal_problems(task.goal)
+
+    # --- the daemon's CommandHandler protocol ---
+
+    def handle(self, text: str, report: Callable[[str], None]) -> bool:
+        previous = self._report
+        self._report = report
+        try:
+            self.rig.world.arm.clear_stop()
+            return self.run(text).success
+        finally:
+            self._report = previous
+
+    def stop(self) -> None:
+        self.loop.stop()
+        self.rig.world.arm.stop()
+
+    def close(self) -> None:
+        self.rig.close()
+
+    def __enter__(self) -> AgentSession:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
