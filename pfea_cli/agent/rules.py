@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 
+from pfea_cli.agent.brain import BrainError
 from pfea_cli.agent.rules_lang import Intent, ParseError, Selector, parse
 from pfea_cli.messages import ObjectView, Observation, Plan, Program, Step, Verdict
 from pfea_cli.perception.grounding import GroundingError, ground
@@ -237,7 +238,7 @@ class RulesBrain:
 
     def convert(self, step: Step, index: int, obs: Observation, feedback: str = "") -> Program:
         if not step.skill:
-            raise ParseError(f"step {index + 1} has no skill call: {step.text}")
+            raise BrainError(f"step {index + 1} has no skill call: {step.text}")
         args = ", ".join(json.dumps(a) for a in step.args)
         reply = step.text.rstrip(".").replace("Put", "I put", 1).replace("Stack", "I stacked", 1) + "."
         return Program(step_index=index, source=f"vlamove.{step.skill}({args})", reply=reply)

@@ -23,7 +23,8 @@ PLACE_VERBS = (
     "go", "pick up", "take", "stow",
 )
 PREPS = ("on top of", "inside of", "inside", "into", "onto", "in to", "on to", "in", "on", "to")
-EXCEPT = r"(?:except for|except|excluding|but not|other than|apart from|besides|but|not including|without)"
+EXCEPT = (r"(?:except for|except|excluding|but not|other than|apart from|besides|but|not including|without|"
+          r"leave|leaving|keep|keeping|not)")
 NUMBERS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "a pair of": 2}
 LOCATIONS = re.compile(r"\b(on|from|off|at|across) (the )?(desk|table|tabletop|workspace|floor|mat)\b")
 ORDER = re.compile(
@@ -103,7 +104,7 @@ def vocabulary() -> dict[str, tuple[str, str]]:
 
 def clean(text: str) -> str:
     s = text.lower().replace("’", "'").replace("colour", "color")
-    s = re.sub(r"[^\w\s'-]", " ", s)
+    s = re.sub(r"[^\w\s',-]", " ", s).replace(",", " , ")
     s = POLITE.sub(" ", s)
     return re.sub(r"\s+", " ", s).strip()
 
@@ -203,18 +204,23 @@ def _order(text: str) -> tuple[tuple[str, str] | None, str]:
 
 
 def _clauses(text: str) -> list[str]:
-    """Split on 'and'/'then' only where the right side carries its own destination or verb."""
-    parts = re.split(r"\b(?:and then|and also|and|then|also)\b", text)
+    """Split on 'and'/'then'/',' only where the right side carries its own destination or verb."""
+    pieces = re.split(r"(\b(?:and then|and also|and|then|also)\b|,)", text)
     out: list[str] = []
-    for part in parts:
-        part = part.strip(" ,")
+    sep = ""
+    for i, piece in enumerate(pieces):
+        if i % 2:
+            sep = piece
+            continue
+        part = piece.strip(" ,")
         if not part:
             continue
         has_dest = bool(_split_dest(part)[1]) or any(re.match(rf"{v}\b", part) for v in PLACE_VERBS + STACK_VERBS)
+        joined = f"{out[-1]} {sep} {part}" if out else part
         if out and not has_dest:
-            out[-1] = f"{out[-1]} and {part}"
+            out[-1] = joined
         elif out and not _split_dest(out[-1])[1] and not any(v in out[-1] for v in STACK_VERBS):
-            out[-1] = f"{out[-1]} and {part}"  # 'the apple and the pear into the bowl'
+            out[-1] = joined  # 'the apple and the pear into the bowl'
         else:
             out.append(part)
     return out
@@ -231,6 +237,8 @@ def parse(instruction: str) -> list[Intent]:
         if not kind and any(re.search(rf"\b{v}\b", clause) for v in PLACE_VERBS):
             kind = "place"
         kind = kind or verb_kind
+        if not kind and _split_dest(clause)[1] and find_nouns(_split_dest(clause)[0]):
+            kind = "place"  # 'fruits on the plate and blocks in the box'
         if not kind:
             raise ParseError(
                 f"I don't know what to do with '{instruction.strip()}'; say e.g. 'put the fruits on the plate'"
@@ -244,6 +252,8 @@ def parse(instruction: str) -> list[Intent]:
         exc = re.search(rf"\b{EXCEPT}\b .*$", dest)
         if exc:  # 'into the box, excluding the chewing gum'
             obj_phrase, dest = f"{obj_phrase} {exc.group(0)}", dest[: exc.start()].strip()
+        obj_phrase, dest = obj_phrase.replace(",", " ").strip(), dest.replace(",", " ").strip()
+        obj_phrase, dest = re.sub(r"\s+", " ", obj_phrase), re.sub(r"\s+", " ", dest)
         match = ""
         if dest and MATCH_DIFF.search(dest):
             match = "different_color"
