@@ -116,3 +116,10 @@ def test_pfea_stop_and_shutdown_over_the_socket_while_it_moves(tmp_path, pulse) 
     finally:
         d.shutdown()
         runner.join(15.0)
+
+
+def test_devices_lists_the_pulse_device(tmp_path, pulse) -> None:
+    cfg_path = tmp_path / "config.toml"
+    cfg_path.write_text("")
+    out = cli(cfg_path, "devices")
+    assert "pulse" in out

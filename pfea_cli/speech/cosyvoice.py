@@ -77,8 +77,8 @@ class CosyVoiceServerSpeaker:
 
     def _request(self, text: str) -> tuple[str, bytes, str]:
         if self.voice.mode == "sft":
-            body = urllib.parse.urlencode({"tts_text": text, "spk_id": self.voice.speaker})
-            return "/inference_sft", body.encode(), "application/x-www-form-urlencoded"
+            form = urllib.parse.urlencode({"tts_text": text, "spk_id": self.voice.speaker})
+            return "/inference_sft", form.encode(), "application/x-www-form-urlencoded"
         body, ctype = _multipart(
             {"tts_text": text, "prompt_text": self.voice.prompt_text},
             {"prompt_wav": (Path(self.voice.prompt_wav).name, self._prompt)},

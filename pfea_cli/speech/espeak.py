@@ -22,9 +22,10 @@ class EspeakSpeaker:
     name = "espeak"
 
     def __init__(self, voice: Voice, settings: TtsSettings) -> None:
-        self.binary = shutil.which("espeak-ng") or shutil.which("espeak")
-        if self.binary is None:
+        binary = shutil.which("espeak-ng") or shutil.which("espeak")
+        if binary is None:
             raise TtsError("voice engine 'espeak' needs espeak-ng; `apt-get install espeak-ng`")
+        self.binary: str = binary
         self.voice = voice.speaker or "en-us"
         self.wpm = round(WORDS_PER_MINUTE * (voice.speed if voice.speed > 0 else 1.0))
         self.timeout_s = settings.timeout_s
