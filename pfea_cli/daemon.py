@@ -210,10 +210,11 @@ class Daemon:
     # -- commands --------------------------------------------------------------------------------
 
     def report(self, message: str) -> None:
-        """What the handler calls for each step: spoken (queued) and shown."""
+        """What the handler calls for each step: spoken (queued) and shown. With
+        `tts.speak_steps` off only the last report of a command (its summary) is spoken."""
         self._note(last_reply=message)
         self.replies.append(message)
-        if message.strip():
+        if message.strip() and self.cfg.tts.speak_steps:
             self.speech.say(message)
 
     def submit(self, text: str, origin: str = "voice") -> dict[str, Any]:
@@ -242,8 +243,11 @@ class Daemon:
         t0 = time.perf_counter()
         try:
             self._publish(force=True)
+            first = len(self.replies)
             ok = self.handler.handle(text, self.report)
             self.results.append(bool(ok))
+            if not self.cfg.tts.speak_steps and len(self.replies) > first:
+                self.speech.say(self.replies[-1])
             log.info(
                 "command %s after %.2f s: %s",
                 "succeeded" if ok else "failed",

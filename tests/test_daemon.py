@@ -166,3 +166,24 @@ def test_second_daemon_on_the_same_socket_is_refused(tmp_path) -> None:
         server.close()
     sock.write_text("")  # a stale file left by a crash is replaced
     control.ControlServer(sock, lambda msg: {}).close()
+
+
+def test_speak_steps_off_speaks_only_the_summary(tmp_path) -> None:
+    import dataclasses
+
+    cfg = Config()
+    cfg = dataclasses.replace(cfg, tts=dataclasses.replace(cfg.tts, speak_steps=False))
+    handler = ScriptedHandler(("Step one done.", "Step two done.", "All done."))
+    d = Daemon(
+        cfg, SilenceSource(), whisper("tiny.en"), piper(), WavSink(tmp_path / "o.wav"), handler
+    )
+    runner = threading.Thread(target=d.run)
+    runner.start()
+    try:
+        assert d.submit("Do three things.", origin="test")["accepted"]
+        assert d.wait_idle(10.0)
+    finally:
+        d.shutdown()
+        runner.join(10.0)
+    assert d.replies == list(handler.steps)
+    assert d.speech.spoken == ["All done."]

@@ -133,7 +133,8 @@ def pulse_ready() -> str:
     except subprocess.TimeoutExpired:
         return "pactl timed out"
     if out.returncode != 0:
-        return f"no PulseAudio server at {PULSE_DIR} (run .ci/pulse.sh): {out.stderr.strip()}"
+        why = (out.stderr.strip().splitlines() or ["?"])[0]
+        return f"no PulseAudio server at {PULSE_DIR} (run .ci/pulse.sh): {why}"
     if "pfea" not in out.stdout.split():
         return "PulseAudio is running but has no null sink 'pfea' (run .ci/pulse.sh)"
     return ""
