@@ -135,8 +135,30 @@ class PerceptionSettings:
     min_pixels: int = 30
     """Masks smaller than this many pixels are ignored."""
     model: str = ""
-    """Hub id or local directory for model-backed engines."""
+    """Hub id or local directory for model-backed engines (owlv2, owl-vit, clip)."""
     score_threshold: float = 0.1
+    """owlv2 / owl-vit: boxes scoring below this (0..1) are not candidates."""
+    nms_iou: float = 0.3
+    """owlv2 / owl-vit: boxes overlapping a better one by more than this IoU (0..1) are dropped."""
+    ambiguity_ratio: float = 0.6
+    """A second candidate scoring at least this fraction of the best one makes a phrase
+    ambiguous (the skill asks back instead of picking one)."""
+    clip_min_score: float = 0.2
+    """clip: crops whose image-text cosine similarity (-1..1) is below this do not match."""
+    device: str = "cpu"
+    """torch device for model-backed engines ('cpu', 'cuda')."""
+    min_height_m: float = 0.004
+    """tabletop-seg: points at least this far above the fitted table plane are objects, metres."""
+    max_height_m: float = 0.25
+    """tabletop-seg: points higher than this above the table (the arm) are ignored, metres."""
+    plane_tolerance_m: float = 0.005
+    """tabletop-seg: RANSAC inlier distance for the table plane, metres."""
+    depth_jump_m: float = 0.012
+    """tabletop-seg: neighbouring pixels whose depth differs by more than this are different
+    surfaces (splits touching objects), metres."""
+    robot_radius_m: float = 0.16
+    """tabletop-seg: segments reaching within this xy distance of the robot base (the world
+    origin) are the robot, not objects, metres."""
 
 
 @dataclass(frozen=True)
