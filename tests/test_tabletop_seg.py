@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from types import SimpleNamespace
 
@@ -153,3 +154,17 @@ def test_scene3_oracle_succeeds_without_the_mask():
         assert sorted(b.color for b in blocks) == ["blue", "green", "red"]
         for b in blocks:
             assert math.dist(b.position[:2], bowls[b.color].position[:2]) < 0.06
+
+
+def test_perception_bench_command():
+    from typer.testing import CliRunner
+
+    from pfea_cli.cli import app
+
+    res = CliRunner().invoke(app, ["perception-bench", "--engine", "tabletop-seg", "--scenes", "2",
+                                   "--seeds", "1", "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    assert out["frames"] == 1 and out["categories"]["block"]["recall"] == 1.0
+    bad = CliRunner().invoke(app, ["perception-bench", "--engine", "nope", "--scenes", "2"])
+    assert bad.exit_code == 1 and "unknown perception engine 'nope'" in bad.output
