@@ -4,7 +4,7 @@ with room noise, and the errors a user can hit."""
 from __future__ import annotations
 
 import pytest
-from voice_fixtures import instruction, utterance, whisper, words
+from voice_fixtures import instruction, stems, utterance, whisper
 
 from pfea_cli.config import AsrSettings
 from pfea_cli.speech import whisper as whisper_mod
@@ -35,7 +35,7 @@ def test_transcribes_a_noisy_instruction(model) -> None:
     speech = instruction("Place the fruits onto the plate.", lead_s=0.3, trail_s=0.3)
     t = whisper(model).transcribe(utterance(speech))
     assert t.engine == "faster-whisper" and t.language == "en"
-    assert {"place", "fruits", "plate"} <= set(words(t.text)), t.text
+    assert stems("place", "fruits", "plate") <= stems(t.text), t.text
     assert t.audio_s == pytest.approx(len(speech) / 16000)
     assert t.avg_logprob is not None and t.avg_logprob > -1.0
     assert 0 < realtime_factor(t) < 3  # generous: the CI machine is shared
@@ -45,7 +45,7 @@ def test_hints_go_in_as_a_prompt_without_leaking_into_the_text() -> None:
     speech = instruction("Put the banana in the bowl.", lead_s=0.3, trail_s=0.3)
     t = whisper("tiny.en").transcribe(utterance(speech), hints=("banana", "blue bowl"))
     assert "objects" not in t.text.lower()
-    assert {"banana", "bowl"} <= set(words(t.text))
+    assert stems("banana", "bowl") <= stems(t.text)
 
 
 def test_errors_name_the_fix(tmp_path) -> None:

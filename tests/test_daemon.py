@@ -9,7 +9,7 @@ from collections.abc import Iterator
 
 import numpy as np
 import pytest
-from voice_fixtures import ScriptedHandler, instruction_wav, piper, utterance, whisper, words
+from voice_fixtures import ScriptedHandler, instruction_wav, piper, stems, utterance, whisper
 
 from pfea_cli import control
 from pfea_cli.audio.capture import WavSource, read_wav, resample
@@ -60,12 +60,12 @@ def test_replay_runs_each_command_and_speaks_the_replies(tmp_path) -> None:
     d = make_daemon(tmp_path, WavSource(wav), handler, sequential=True)
     status = d.run()
     assert len(handler.commands) == 1
-    assert {"place", "fruits", "plate"} <= set(words(handler.commands[0]))
+    assert stems("place", "fruits", "plate") <= stems(handler.commands[0])
     assert d.replies == list(handler.steps) and d.results == [True]
     assert status.state == "stopped" and status.errors == 0
     said, rate = read_wav(tmp_path / "said.wav")
     heard = whisper("tiny.en").transcribe(utterance(resample(said, rate, 16000))).text
-    assert {"apple", "fruits", "plate"} <= set(words(heard)), heard
+    assert stems("apple", "fruits", "plate") <= stems(heard), heard
 
 
 def test_spoken_stop_halts_the_motion_and_socket_drives_the_daemon(tmp_path) -> None:
@@ -83,7 +83,7 @@ def test_spoken_stop_halts_the_motion_and_socket_drives_the_daemon(tmp_path) -> 
         while handler.stops == 0 and time.monotonic() < deadline:
             time.sleep(0.05)
         assert handler.stops >= 1, f"spoken stop not acted on; heard {d.status.heard!r}"
-        assert {"blocks"} <= set(words(handler.commands[0])), handler.commands
+        assert stems("blocks") <= stems(handler.commands[0]), handler.commands
         assert d.wait_idle(10.0)
         assert d.results == [False]  # the motion was cut short
         assert control.request(sock, {"cmd": "shutdown"}) == {"ok": True, "shutting_down": True}

@@ -6,7 +6,7 @@ import json
 
 import pytest
 from typer.testing import CliRunner
-from voice_fixtures import ScriptedHandler, instruction_wav, words
+from voice_fixtures import ScriptedHandler, instruction_wav, stems
 
 from pfea_cli import cli_voice
 from pfea_cli.audio.capture import read_wav
@@ -64,7 +64,7 @@ def test_replay_json_and_listen_wav(tmp_path, cfg_file, monkeypatch) -> None:
     assert r.exit_code == 0, r.output
     result = json.loads(r.output)
     assert result["success"] is True and result["replies"] == list(handler.steps)
-    assert {"banana", "bowl"} <= set(words(result["transcripts"][0]["text"]))
+    assert stems("banana", "bowl") <= stems(result["transcripts"][0]["text"])
     assert read_wav(out)[0].size > 0
 
     said = tmp_path / "said.wav"

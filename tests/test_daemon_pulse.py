@@ -13,7 +13,14 @@ import time
 
 import pytest
 from typer.testing import CliRunner
-from voice_fixtures import ScriptedHandler, instruction_wav, piper, require_pulse, whisper, words
+from voice_fixtures import (
+    ScriptedHandler,
+    instruction_wav,
+    piper,
+    require_pulse,
+    stems,
+    whisper,
+)
 
 from pfea_cli.audio.capture import MicSource
 from pfea_cli.audio.playback import SpeakerSink
@@ -82,7 +89,7 @@ def test_listen_on_the_null_sink_carries_out_a_command_and_ignores_its_own_voice
     try:
         play(wav, pulse)
         wait_for(lambda: handler.commands, 15.0, "the command")
-        assert {"place", "fruits", "plate"} <= set(words(handler.commands[0]))
+        assert stems("place", "fruits", "plate") <= stems(handler.commands[0])
         assert d.wait_idle(20.0)
         assert d.speech.spoken == list(handler.steps)  # played into the sink the mic records
         time.sleep(2.6)  # long enough for an echo to have ended as an utterance

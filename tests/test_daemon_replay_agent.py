@@ -8,7 +8,7 @@ import json
 
 import pytest
 from typer.testing import CliRunner
-from voice_fixtures import instruction_wav, utterance, whisper, words
+from voice_fixtures import instruction_wav, stems, utterance, whisper
 
 from pfea_cli.audio.capture import read_wav, resample
 from pfea_cli.cli import app
@@ -28,12 +28,12 @@ def test_replay_places_the_fruits_and_speaks_each_step(tmp_path) -> None:
     assert r.exit_code == 0, r.output
     result = json.loads(r.output[r.output.index("{") :])  # pybullet prints a banner first
     assert result["success"] is True and result["errors"] == 0
-    assert {"place", "fruits", "plate"} <= set(words(result["transcripts"][0]["text"]))
+    assert stems("place", "fruits", "plate") <= stems(result["transcripts"][0]["text"])
     steps = [line for line in result["replies"] if line.startswith("Step ")]
     assert len(steps) >= 2
     said, rate = read_wav(out)
-    heard = set(words(whisper("tiny.en").transcribe(utterance(resample(said, rate, 16000))).text))
-    fruits = {w for line in steps for w in words(line)} & {"apple", "banana", "orange", "pear"}
+    heard = stems(whisper("tiny.en").transcribe(utterance(resample(said, rate, 16000))).text)
+    fruits = stems(*steps) & {"apple", "banana", "orange", "pear"}
     # 'pear' and 'pair' sound the same; every other fruit placed must be heard by name
     assert fruits - {"pear"} <= heard, heard
     assert "plate" in heard

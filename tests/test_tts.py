@@ -19,6 +19,7 @@ from pfea_cli.speech.tts import (
     list_voices,
     load_voice,
     open_speaker,
+    sentences,
 )
 
 
@@ -128,3 +129,22 @@ def test_speech_queue_interrupt_drops_the_backlog() -> None:
     assert len(q.spoken) <= 1
     q.close()
     assert threading.active_count() >= 1
+
+
+def test_sentences() -> None:
+    text = "Plan: 1) Put the pear on the plate. 2) Put the apple on the plate. Done!"
+    assert sentences(text) == [
+        "Plan: 1) Put the pear on the plate.",
+        "2) Put the apple on the plate.",
+        "Done!",
+    ]
+    assert sentences("3.5 cm to the left") == ["3.5 cm to the left"]
+
+
+def test_speech_queue_plays_sentence_by_sentence() -> None:
+    sink = ListSink()
+    q = SpeechQueue(SlowSpeaker(0.01), sink)
+    q.say("One. Two! Three?")
+    assert q.wait(5.0)
+    q.close()
+    assert len(sink.played) == 3 and q.spoken == ["One. Two! Three?"]

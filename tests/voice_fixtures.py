@@ -75,6 +75,12 @@ def words(text: str) -> list[str]:
     return "".join(c.lower() if c.isalnum() else " " for c in text).split()
 
 
+def stems(*texts: str) -> set[str]:
+    """Words without a plural 's': Piper's voice varies from run to run (it samples noise), and
+    'fruits' is sometimes heard as 'fruit'."""
+    return {w[:-1] if len(w) > 3 and w.endswith("s") else w for t in texts for w in words(t)}
+
+
 class ScriptedHandler:
     """A command handler for tests: reports fixed steps; `move_s` > 0 simulates a motion that
     stop() cuts short. Records what it was asked to do."""

@@ -78,14 +78,16 @@ class SpeakerSink:
     def play(self, audio: AudioChunk) -> None:
         sd = _sounddevice()
         self._stop.clear()
-        blocksize = 1024
+        # 0.1 s writes into a high-latency stream: a busy machine (the simulator shares the
+        # cores) must not starve the device between writes; check for interrupts in between.
+        blocksize = max(1, audio.rate // 10)
         try:
             with sd.OutputStream(
                 samplerate=audio.rate,
                 channels=1,
                 dtype="float32",
                 device=_device_arg(self.device),
-                blocksize=blocksize,
+                latency="high",
             ) as stream:
                 data = np.asarray(audio.samples, dtype=np.float32).reshape(-1, 1)
                 for i in range(0, len(data), blocksize):

@@ -7,6 +7,7 @@ import dataclasses
 import importlib
 import logging
 import queue
+import re
 import threading
 import time
 import tomllib
@@ -119,6 +120,14 @@ def open_speaker(name: str, settings: TtsSettings) -> Speaker:
         return build_speaker(load_voice(fallback, settings), settings)
 
 
+_SENTENCE_END = re.compile(r"(?<=[.!?;])\s+(?=\S)")
+
+
+def sentences(text: str) -> list[str]:
+    """Split after . ! ? ; followed by a space ('Plan: 1) Put the pear on the plate. 2) ...')."""
+    return [s.strip() for s in _SENTENCE_END.split(text) if s.strip()]
+
+
 class SpeechQueue:
     """Speaks queued sentences on a background thread, in order.
 
@@ -141,6 +150,7 @@ class SpeechQueue:
         self._q: queue.Queue[str | None] = queue.Queue()
         self._idle = threading.Event()
         self._idle.set()
+        self._cut = threading.Event()
         self._pending = 0
         self._lock = threading.Lock()
         self.speaking = False
@@ -173,6 +183,7 @@ class SpeechQueue:
                     self._done()
         except queue.Empty:
             pass
+        self._cut.set()
         self.sink.interrupt()
 
     def close(self, timeout: float = 30.0) -> None:
@@ -192,18 +203,25 @@ class SpeechQueue:
             text = self._q.get()
             if text is None:
                 return
+            self._cut.clear()
             try:
-                t0 = time.perf_counter()
-                audio = self.speaker.synthesize(text)
-                self.synth_s += time.perf_counter() - t0
-                self.audio_s += audio.seconds
-                self.speaking = True
-                self.on_speaking(True)
-                if self.first_audio_at is None:
-                    self.first_audio_at = time.monotonic()
-                log.info("speaking (%.2f s): %s", audio.seconds, text)
-                self.sink.play(audio)
-                self.spoken.append(text)
+                # Sentence by sentence: the first is heard while the rest is synthesized.
+                for part in sentences(text):
+                    if self._cut.is_set():
+                        break
+                    t0 = time.perf_counter()
+                    audio = self.speaker.synthesize(part)
+                    self.synth_s += time.perf_counter() - t0
+                    self.audio_s += audio.seconds
+                    if not self.speaking:
+                        self.speaking = True
+                        self.on_speaking(True)
+                    if self.first_audio_at is None:
+                        self.first_audio_at = time.monotonic()
+                    log.info("speaking (%.2f s): %s", audio.seconds, part)
+                    self.sink.play(audio)
+                if not self._cut.is_set():
+                    self.spoken.append(text)
             except Exception as exc:  # report and go on: the next sentence may well work
                 log.error("could not speak %r: %s", text, exc)
                 self.on_error(f"could not speak: {exc}")
