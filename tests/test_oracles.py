@@ -7,13 +7,16 @@ suite fails when fewer than MIN_PASSING hold, or when an oracle raises.
 
 from __future__ import annotations
 
+import json
 import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import pytest
+from typer.testing import CliRunner
 
+from pfea_cli.cli import app
 from pfea_cli.config import Config
 from pfea_cli.sim.rig import make_rig, run_oracle
 from pfea_cli.sim.tasks import Task, paper_tasks
@@ -83,3 +86,24 @@ def test_at_least_18_of_20_oracles_reach_their_goal(outcome: Callable[[Task], Ou
     failed = {o.task: o.why() or o.error for o in results if not o.ok}
     passed = len(results) - len(failed)
     assert passed >= MIN_PASSING, f"only {passed}/20 goals hold on seed {SEED}; failed: {failed}"
+
+
+# ---------------------------------------------------------------- pfea oracle / pfea sim-bench
+
+
+def test_cli_oracle_prints_the_verdict() -> None:
+    r = CliRunner().invoke(app, ["oracle", "u10a", "--seed", "0"])
+    assert r.exit_code == 0, r.output
+    out = " ".join(r.output.split())
+    assert "placed the hexagon block in the box" in out and "goal holds" in out
+    r = CliRunner().invoke(app, ["oracle", "p99"])
+    assert r.exit_code == 2 and "no task 'p99'" in r.output
+
+
+def test_cli_sim_bench_times_a_pick_and_place() -> None:
+    r = CliRunner().invoke(app, ["sim-bench", "--scene", "3", "--trials", "1", "--json"])
+    assert r.exit_code == 0, r.output
+    data = json.loads(r.stdout)
+    trial = data["trials"][0]
+    assert data["call"] == ["pick_place", "red block", "red bowl"] and trial["ok"]
+    assert trial["steps"] > 0 and trial["renders"] >= 1 and 0 < trial["render_s"] < trial["wall_s"]
