@@ -20,7 +20,9 @@ app = typer.Typer(
 
 @app.callback()
 def _root(
-    config: str = typer.Option("", "--config", help="config TOML (default: $PFEA_CONFIG or built-in)"),
+    config: str = typer.Option(
+        "", "--config", help="config TOML (default: $PFEA_CONFIG or built-in)"
+    ),
     debug: bool = typer.Option(False, "--debug", help="show tracebacks and debug logs"),
 ) -> None:
     cli_common.STATE.config_path = config or None
@@ -42,6 +44,9 @@ def _register_all() -> None:
                 continue  # that area is not built yet
             raise
         module.register(app)
+    for command in app.registered_commands:
+        if command.callback is not None:
+            command.callback = cli_common.guard(command.callback)
 
 
 _register_all()

@@ -13,12 +13,18 @@ from pfea_cli.cli_common import UserError, console
 def register(app: typer.Typer) -> None:
     @app.command()
     def run(
-        instruction: str = typer.Argument(..., help='what to do, e.g. "Place all the fruits into the red plate"'),
+        instruction: str = typer.Argument(
+            ..., help='what to do, e.g. "Place all the fruits into the red plate"'
+        ),
         scene: int = typer.Option(5, "--scene", help="scene id (see `pfea scenes`)"),
         seed: int = typer.Option(0, "--seed", help="layout seed"),
         brain: str = typer.Option("", "--brain", help="rules | openai (default: [agent] brain)"),
-        task: str = typer.Option("", "--task", help="paper task id whose goal decides success (see `pfea tasks`)"),
-        perception: str = typer.Option("", "--perception", help="detector engine (default: [perception] engine)"),
+        task: str = typer.Option(
+            "", "--task", help="paper task id whose goal decides success (see `pfea tasks`)"
+        ),
+        perception: str = typer.Option(
+            "", "--perception", help="detector engine (default: [perception] engine)"
+        ),
         gui: bool = typer.Option(False, "--gui", help="open the PyBullet window"),
         as_json: bool = typer.Option(False, "--json", help="print one JSON object instead of text"),
     ) -> None:
@@ -43,13 +49,18 @@ def register(app: typer.Typer) -> None:
                 console.print(f"[cyan]pfea[/cyan] {line}", highlight=False)
 
         try:
-            session = AgentSession(cfg, scene, seed, task=the_task, brain=brain or None, gui=gui, report=report)
+            session = AgentSession(
+                cfg, scene, seed, task=the_task, brain=brain or None, gui=gui, report=report
+            )
         except (SessionError, SceneError) as exc:
             raise UserError(str(exc), usage=True) from None
         with session:
             if not as_json:
-                console.print(f"[bold]scene {scene}[/bold] (seed {seed}), brain [bold]{session.brain.name}[/bold]: "
-                              f"{instruction}", highlight=False)
+                console.print(
+                    f"[bold]scene {scene}[/bold] (seed {seed}), brain [bold]{session.brain.name}[/bold]: "  # noqa: E501
+                    f"{instruction}",
+                    highlight=False,
+                )
             result = session.run(instruction)
             problems = session.true_goal_problems(instruction)
         truth_ok = problems is None or not problems
@@ -57,13 +68,20 @@ def register(app: typer.Typer) -> None:
         if as_json:
             out = result.to_json()
             out["scene"], out["seed"] = scene, seed
-            out["true_goal"] = None if problems is None else {"holds": not problems, "problems": problems}
+            out["true_goal"] = (
+                None if problems is None else {"holds": not problems, "problems": problems}
+            )
             out["exit_success"] = ok
             typer.echo(json.dumps(out))
         else:
             if problems:
-                console.print(f"[yellow]simulator truth disagrees:[/yellow] {'; '.join(problems)}", highlight=False)
+                console.print(
+                    f"[yellow]simulator truth disagrees:[/yellow] {'; '.join(problems)}",
+                    highlight=False,
+                )
             status = "[green]success[/green]" if ok else "[red]not done[/red]"
             ms = ", ".join(f"{k} {v / 1000:.1f}s" for k, v in result.timings_ms.items())
-            console.print(f"{status} after {len(result.attempts)} attempt(s) ({ms})", highlight=False)
+            console.print(
+                f"{status} after {len(result.attempts)} attempt(s) ({ms})", highlight=False
+            )
         raise typer.Exit(0 if ok else 1)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -25,6 +26,22 @@ class UserError(Exception):
     def __init__(self, message: str, usage: bool = False) -> None:
         super().__init__(message)
         self.usage = usage
+
+
+def guard(fn: Callable[..., T]) -> Callable[..., T]:
+    """Wrap a command: a UserError becomes one red line and exit code 1 (2 for usage errors)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: object, **kwargs: object) -> T:
+        try:
+            return fn(*args, **kwargs)
+        except UserError as exc:
+            if STATE.debug:
+                raise
+            console_err.print(f"[red]error:[/red] {exc}", highlight=False)
+            raise typer.Exit(2 if exc.usage else 1) from None
+
+    return wrapper
 
 
 @dataclass

@@ -358,4 +358,5 @@ def load(path: str | os.PathLike[str] | None = None) -> Config:
 
 def replace(cfg: Config, section: str, **changes: Any) -> Config:
     """A copy of `cfg` with some fields of one section changed (CLI flags use this)."""
-    return dataclasses.replace(cfg, **{section: dataclasses.replace(getattr(cfg, section), **changes)})
+    updated = dataclasses.replace(getattr(cfg, section), **changes)
+    return dataclasses.replace(cfg, **{section: updated})

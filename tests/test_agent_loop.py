@@ -1,4 +1,4 @@
-"""End-to-end agent tests in the simulator: planner -> converter -> sandbox -> skills -> evaluator."""
+"""End to end in the simulator: planner -> converter -> sandbox -> skills -> evaluator."""
 
 from __future__ import annotations
 
@@ -22,7 +22,9 @@ CFG = Config()
 def run_task(task, seed=0, instruction=None, brain=None, max_attempts=3):
     lines: list[str] = []
     with make_rig(CFG, task.scene, seed, task.replace) as rig:
-        loop = AgentLoop(brain or RulesBrain(), rig.skills, rig.detector, max_attempts, report=lines.append)
+        loop = AgentLoop(
+            brain or RulesBrain(), rig.skills, rig.detector, max_attempts, report=lines.append
+        )
         result = loop.run(instruction or task.instruction)
         return result, rig.goal_problems(task.goal), lines
 
@@ -71,7 +73,9 @@ def test_paraphrases_plan_like_the_paper_instruction(tid, instruction):
         want = brain.plan(task.instruction, obs)
         got = brain.plan(instruction, obs)
     assert not got.message, got.message
-    assert sorted((s.skill, s.args) for s in got.steps) == sorted((s.skill, s.args) for s in want.steps)
+    assert sorted((s.skill, s.args) for s in got.steps) == sorted(
+        (s.skill, s.args) for s in want.steps
+    )
 
 
 def test_paraphrase_end_to_end_in_sim():
@@ -88,7 +92,11 @@ def test_absent_object_is_refused_without_moving():
 def test_ambiguous_destination_asks_back():
     result, _, lines = run_task(get_task("p05"), instruction="Put the apple on the plate")
     assert not result.moved
-    assert "which plate" in lines[-1].lower() and "red plate" in lines[-1] and "white plate" in lines[-1]
+    assert (
+        "which plate" in lines[-1].lower()
+        and "red plate" in lines[-1]
+        and "white plate" in lines[-1]
+    )
 
 
 def test_unparseable_instruction_says_so():
@@ -120,7 +128,9 @@ def test_evaluator_catches_an_injected_failure_and_the_loop_recovers():
         brain = KnockingBrain(rig.world)
         brain.detector = rig.detector
         lines: list[str] = []
-        result = AgentLoop(brain, rig.skills, rig.detector, 3, report=lines.append).run(task.instruction)
+        result = AgentLoop(brain, rig.skills, rig.detector, 3, report=lines.append).run(
+            task.instruction
+        )
         problems = rig.goal_problems(task.goal)
     assert len(result.attempts) >= 2
     first = result.attempts[0]
@@ -146,6 +156,7 @@ def test_attempts_are_bounded():
 
 # ------------------------------------------------------------------ the openai brain in the loop
 
+
 @pytest.fixture
 def server(monkeypatch):
     for var in ("HTTP_PROXY", "HTTPS_PROXY", "ALL_PROXY", "http_proxy", "https_proxy", "all_proxy"):
@@ -155,23 +166,36 @@ def server(monkeypatch):
 
 
 def openai_brain(server, **llm):
-    settings = LlmSettings(base_url=server.base_url, model="glm-4v-plus", timeout_s=llm.get("timeout_s", 2.0),
-                           max_retries=llm.get("max_retries", 0), backoff_s=0.01)
+    settings = LlmSettings(
+        base_url=server.base_url,
+        model="glm-4v-plus",
+        timeout_s=llm.get("timeout_s", 2.0),
+        max_retries=llm.get("max_retries", 0),
+        backoff_s=0.01,
+    )
     cfg = replace(Config(llm=settings), "agent", brain="openai")
     return OpenAIBrain(cfg, OpenAIChat(settings, env={}, sleep=lambda s: None))
 
 
 def plan_json(*steps):
-    return json.dumps({
-        "objects": [], "message": "",
-        "steps": [{"text": f"Put the {a} into the {b}.", "skill": "pick_place", "args": [a, b]} for a, b in steps],
-        "expected_outcome": "the hexagon block is in the box",
-    })
+    return json.dumps(
+        {
+            "objects": [],
+            "message": "",
+            "steps": [
+                {"text": f"Put the {a} into the {b}.", "skill": "pick_place", "args": [a, b]}
+                for a, b in steps
+            ],
+            "expected_outcome": "the hexagon block is in the box",
+        }
+    )
 
 
 def test_openai_brain_drives_the_arm_through_the_sandbox(server):
     server.enqueue(plan_json(("hexagon block", "box")))
-    server.enqueue(json.dumps({"code": 'vlamove.pick_place("hexagon block", "box")', "reply": "Done."}))
+    server.enqueue(
+        json.dumps({"code": 'vlamove.pick_place("hexagon block", "box")', "reply": "Done."})
+    )
     server.enqueue(json.dumps({"complete": True, "reason": "the hexagon block is in the box"}))
     result, problems, _ = run_task(get_task("u10a"), brain=openai_brain(server))
     assert result.success and not problems
@@ -197,7 +221,9 @@ def test_hostile_code_is_rejected_and_nothing_moves(server, code, tmp_path):
     with make_rig(CFG, task.scene, 0) as rig:
         before = rig.world.arm.motion_steps
         lines: list[str] = []
-        result = AgentLoop(openai_brain(server), rig.skills, rig.detector, 1, report=lines.append).run(task.instruction)
+        result = AgentLoop(
+            openai_brain(server), rig.skills, rig.detector, 1, report=lines.append
+        ).run(task.instruction)
         assert rig.world.arm.motion_steps == before
     assert not result.success and not result.moved
     assert any("code" in line for line in lines)
@@ -209,7 +235,14 @@ def test_unreachable_llm_falls_back_to_rules_and_says_so(server):
     task = get_task("u10a")
     with make_rig(CFG, task.scene, 0) as rig:
         lines: list[str] = []
-        loop = AgentLoop(openai_brain(server), rig.skills, rig.detector, 3, report=lines.append, fallback=RulesBrain())
+        loop = AgentLoop(
+            openai_brain(server),
+            rig.skills,
+            rig.detector,
+            3,
+            report=lines.append,
+            fallback=RulesBrain(),
+        )
         result = loop.run(task.instruction)
         problems = rig.goal_problems(task.goal)
     assert any("unreachable" in line and "rules" in line for line in lines)
@@ -226,7 +259,11 @@ def test_plan_steps_are_reported_one_line_each():
 def test_step_without_skill_is_not_executed():
     class Vague(RulesBrain):
         def plan(self, instruction, obs, feedback=""):
-            return Plan(steps=(Step("do something nice"),), expected_outcome="x", goal=({"pred": "in", "objects": "apple", "container": "box"},))
+            return Plan(
+                steps=(Step("do something nice"),),
+                expected_outcome="x",
+                goal=({"pred": "in", "objects": "apple", "container": "box"},),
+            )
 
     result, _, lines = run_task(get_task("u10c"), brain=Vague(), max_attempts=1)
     assert not result.moved and any("could not turn it into code" in line for line in lines)

@@ -51,12 +51,20 @@ class RunResult:
             "message": self.message,
             "attempts": [
                 {
-                    "plan": {"steps": [s.text for s in a.plan.steps], "expected_outcome": a.plan.expected_outcome,
-                             "goal": list(a.plan.goal), "message": a.plan.message},
+                    "plan": {
+                        "steps": [s.text for s in a.plan.steps],
+                        "expected_outcome": a.plan.expected_outcome,
+                        "goal": list(a.plan.goal),
+                        "message": a.plan.message,
+                    },
                     "programs": [p.source for p in a.programs],
-                    "results": [{"skill": r.skill, "args": list(r.args), "ok": r.ok, "message": r.message}
-                                for r in a.results],
-                    "verdict": None if a.verdict is None else {"success": a.verdict.success, "reason": a.verdict.reason},
+                    "results": [
+                        {"skill": r.skill, "args": list(r.args), "ok": r.ok, "message": r.message}
+                        for r in a.results
+                    ],
+                    "verdict": None
+                    if a.verdict is None
+                    else {"success": a.verdict.success, "reason": a.verdict.reason},
                 }
                 for a in self.attempts
             ],
@@ -89,7 +97,9 @@ class AgentLoop:
         try:
             return fn()
         finally:
-            result.timings_ms[stage] = result.timings_ms.get(stage, 0.0) + (time.perf_counter() - t) * 1000
+            result.timings_ms[stage] = (
+                result.timings_ms.get(stage, 0.0) + (time.perf_counter() - t) * 1000
+            )
 
     def _think(self, result: RunResult, stage: str, fn: Callable[[Brain], Any]) -> Any:
         """Call the brain; on an unreachable LLM switch to the fallback brain once and say so."""
@@ -100,7 +110,9 @@ class AgentLoop:
 
             if self.fallback is None or not isinstance(exc, LlmUnavailable):
                 raise
-            self.report(f"The {self.brain.name} brain is unreachable ({exc}); using the {self.fallback.name} brain.")
+            self.report(
+                f"The {self.brain.name} brain is unreachable ({exc}); using the {self.fallback.name} brain."  # noqa: E501
+            )
             self.brain, self.fallback = self.fallback, None
             result.brain = self.brain.name
             return self._timed(result, stage, lambda: fn(self.brain))
@@ -112,7 +124,9 @@ class AgentLoop:
         for attempt_no in range(1, self.max_attempts + 1):
             obs: Observation = self._timed(result, "observe", self.detector.observe)
             try:
-                plan: Plan = self._think(result, "plan", lambda b: b.plan(instruction, obs, feedback))
+                plan: Plan = self._think(
+                    result, "plan", lambda b: b.plan(instruction, obs, feedback)
+                )
             except BrainError as exc:
                 result.message = f"I could not plan that: {exc}"
                 self.report(result.message)
@@ -125,7 +139,9 @@ class AgentLoop:
                 self.report(result.message[:1].upper() + result.message[1:])
                 return result
             header = "Plan" if attempt_no == 1 else f"New plan (attempt {attempt_no})"
-            self.report(f"{header}: " + " ".join(f"{i}) {s.text}" for i, s in enumerate(plan.steps, 1)))
+            self.report(
+                f"{header}: " + " ".join(f"{i}) {s.text}" for i, s in enumerate(plan.steps, 1))
+            )
             self._execute(result, attempt, obs, feedback)
             if self.stopped:
                 result.message = "Stopped."
@@ -138,7 +154,9 @@ class AgentLoop:
                 return result
             after: Observation = self._timed(result, "observe", self.detector.observe)
             try:
-                verdict: Verdict = self._think(result, "evaluate", lambda b: b.evaluate(plan, after))
+                verdict: Verdict = self._think(
+                    result, "evaluate", lambda b: b.evaluate(plan, after)
+                )
             except BrainError as exc:
                 verdict = Verdict(False, f"the evaluator failed: {exc}")
             attempt.verdict = verdict
@@ -154,28 +172,37 @@ class AgentLoop:
         self.report(result.message)
         return result
 
-    def _execute(self, result: RunResult, attempt: Attempt, obs: Observation, feedback: str) -> None:
+    def _execute(
+        self, result: RunResult, attempt: Attempt, obs: Observation, feedback: str
+    ) -> None:
         n = len(attempt.plan.steps)
         for i, step in enumerate(attempt.plan.steps):
             if self.stopped:
                 return
             try:
-                program: Program = self._think(result, "convert", lambda b: b.convert(step, i, obs, feedback))
+                program: Program = self._think(
+                    result, "convert", lambda b: b.convert(step, i, obs, feedback)
+                )
             except BrainError as exc:
                 self.report(f"Step {i + 1} of {n}: I could not turn it into code ({exc}).")
                 continue
             results = None
             for retry in (0, 1):
                 try:
-                    results = self._timed(result, "execute", lambda: run_program(program.source, self.skills))
+                    results = self._timed(
+                        result, "execute", lambda: run_program(program.source, self.skills)
+                    )
                     break
                 except SandboxError as exc:
-                    log.info("sandbox rejected step %d: %s", i + 1, exc.reason)
+                    reason = exc.reason
+                    log.info("sandbox rejected step %d: %s", i + 1, reason)
                     if retry:
-                        self.report(f"Step {i + 1} of {n}: refused unsafe code ({exc.reason}).")
+                        self.report(f"Step {i + 1} of {n}: refused unsafe code ({reason}).")
                         break
                     try:
-                        program = self._think(result, "convert", lambda b: b.convert(step, i, obs, exc.reason))
+                        program = self._think(
+                            result, "convert", lambda b: b.convert(step, i, obs, reason)
+                        )
                     except BrainError as exc2:
                         self.report(f"Step {i + 1} of {n}: I could not turn it into code ({exc2}).")
                         break

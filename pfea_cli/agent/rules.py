@@ -16,7 +16,14 @@ from pfea_cli.perception.grounding import GroundingError, ground
 from pfea_cli.sim import catalog as catalog_mod
 from pfea_cli.sim import goals
 
-DEFAULT_DEST = {"tool": "box", "snack": "box", "daily": "box", "fruit": "plate", "block": "box", "letter": "box"}
+DEFAULT_DEST = {
+    "tool": "box",
+    "snack": "box",
+    "daily": "box",
+    "fruit": "plate",
+    "block": "box",
+    "letter": "box",
+}
 """Where 'organize/tidy the X' puts things when no destination is said."""
 
 
@@ -25,7 +32,11 @@ class _Refuse(Exception):
 
 
 def _size(v: ObjectView) -> float:
-    return float(v.attributes.get("size_m", max(v.aabb_max[0] - v.aabb_min[0], v.aabb_max[1] - v.aabb_min[1])))
+    return float(
+        v.attributes.get(
+            "size_m", max(v.aabb_max[0] - v.aabb_min[0], v.aabb_max[1] - v.aabb_min[1])
+        )
+    )
 
 
 def select(sel: Selector, obs: Observation, taken: set[str]) -> list[ObjectView]:
@@ -48,7 +59,9 @@ def select(sel: Selector, obs: Observation, taken: set[str]) -> list[ObjectView]
     else:
         chosen = []
     if sel.colors:
-        chosen = [o for o in chosen if o.color in sel.colors] or _refuse(f"I don't see any {sel.words}")
+        chosen = [o for o in chosen if o.color in sel.colors] or _refuse(
+            f"I don't see any {sel.words}"
+        )
     if sel.symmetric is not None:
         chosen = [o for o in chosen if o.attributes.get("symmetric") is sel.symmetric]
     if sel.superlative:
@@ -58,7 +71,11 @@ def select(sel: Selector, obs: Observation, taken: set[str]) -> list[ObjectView]
             raise _Refuse(f"none of the {sel.words or 'objects'} has a number of sides I know")
         best = (max if sel.superlative[0] == "most" else min)(o.attributes[key] for o in have)
         chosen = [o for o in have if o.attributes[key] == best]
-    chosen = [o for o in chosen if o.name not in sel.exclude_names and o.category not in sel.exclude_categories]
+    chosen = [
+        o
+        for o in chosen
+        if o.name not in sel.exclude_names and o.category not in sel.exclude_categories
+    ]
     if sel.count is not None:
         if len(chosen) < sel.count:
             raise _Refuse(f"I see only {len(chosen)} {sel.words}, not {sel.count}")
@@ -109,7 +126,9 @@ def _stack_order(objs: list[ObjectView], order: tuple[str, str] | None) -> list[
     return ranked[::-1] if direction == "desc" else ranked
 
 
-def _pairs_by_color(objs: list[ObjectView], conts: list[ObjectView], same: bool) -> list[tuple[ObjectView, ObjectView]]:
+def _pairs_by_color(
+    objs: list[ObjectView], conts: list[ObjectView], same: bool
+) -> list[tuple[ObjectView, ObjectView]]:
     if same:
         pairs = []
         for o in objs:
@@ -153,14 +172,26 @@ class RulesBrain:
                 dest = _dest(intent, obs, objs)
                 half = max(1, len(objs) // 2)
                 assign = [(o, first) for o in objs[:half]] + [(o, dest) for o in objs[half:]]
-                goal.append({"pred": "spread", "objects": [o.name for o in objs], "containers": [first.name, dest.name]})
-                outcome.append(f"the {', '.join(o.label for o in objs)} are spread over the {first.label} and the {dest.label}")
+                goal.append(
+                    {
+                        "pred": "spread",
+                        "objects": [o.name for o in objs],
+                        "containers": [first.name, dest.name],
+                    }
+                )
+                outcome.append(
+                    f"the {', '.join(o.label for o in objs)} are spread over the {first.label} and the {dest.label}"  # noqa: E501
+                )
                 steps += self._moves(assign, obs)
                 pending_split = None
                 continue
             objs = [o for o in select(intent.objects, obs, taken) if o.name not in taken]
             if intent.kind == "stack":
-                objs = objs or [o for o in obs.objects if not o.is_container and o.category in ("block", "letter")]
+                objs = objs or [
+                    o
+                    for o in obs.objects
+                    if not o.is_container and o.category in ("block", "letter")
+                ]
                 if len(objs) < 2 and not intent.dest:
                     raise _Refuse("I need at least two objects to stack")
                 base = _dest(intent, obs, objs)
@@ -169,25 +200,56 @@ class RulesBrain:
                 clause = {"pred": "stack", "objects": [o.name for o in ordered]}
                 if base is not None:
                     clause["base"] = base.name
-                    steps.append(Step(f"Put the {ordered[0].label} on the {base.label}.", "pick_place", (ordered[0].label, base.label)))
+                    steps.append(
+                        Step(
+                            f"Put the {ordered[0].label} on the {base.label}.",
+                            "pick_place",
+                            (ordered[0].label, base.label),
+                        )
+                    )
                 for lower, upper in zip(ordered, ordered[1:]):
-                    steps.append(Step(f"Stack the {upper.label} on the {lower.label}.", "stack_on", (upper.label, lower.label)))
+                    steps.append(
+                        Step(
+                            f"Stack the {upper.label} on the {lower.label}.",
+                            "stack_on",
+                            (upper.label, lower.label),
+                        )
+                    )
                 goal.append(clause)
                 seq = ", ".join(o.label for o in ordered)
-                outcome.append(f"a stack of, from the bottom: {seq}" + (f", standing on the {base.label}" if base else ""))
+                outcome.append(
+                    f"a stack of, from the bottom: {seq}"
+                    + (f", standing on the {base.label}" if base else "")
+                )
                 continue
             if not objs:
                 raise _Refuse(f"I don't see any {intent.objects.words or 'objects'} to move")
             taken |= {o.name for o in objs}
             if intent.match:
-                conts = [o for o in obs.objects if o.is_container and (not intent.dest or intent.dest in o.label)]
+                conts = [
+                    o
+                    for o in obs.objects
+                    if o.is_container and (not intent.dest or intent.dest in o.label)
+                ]
                 if not conts:
                     raise _Refuse(f"I don't see any {intent.dest or 'containers'}")
                 pairs = _pairs_by_color(objs, conts, intent.match == "same_color")
-                goal.append({"pred": "in", "objects": [o.name for o in objs], "container": [c.name for c in conts],
-                             "match": intent.match})
-                outcome.append("every " + ("block is in the bowl of its own colour" if intent.match == "same_color"
-                                           else "block is in a bowl of a different colour"))
+                goal.append(
+                    {
+                        "pred": "in",
+                        "objects": [o.name for o in objs],
+                        "container": [c.name for c in conts],
+                        "match": intent.match,
+                    }
+                )
+                outcome.append(
+                    "every "
+                    + (
+                        "block is in the bowl of its own colour"
+                        if intent.match == "same_color"
+                        else "block is in a bowl of a different colour"
+                    )
+                )
                 steps += self._moves(pairs, obs)
                 continue
             dest = _dest(intent, obs, objs)
@@ -196,7 +258,9 @@ class RulesBrain:
                 continue
             goal.append({"pred": "in", "objects": [o.name for o in objs], "container": dest.name})
             rel = "on" if dest.category == "plate" else "in"
-            outcome.append(f"the {', '.join(o.label for o in objs)} {'is' if len(objs) == 1 else 'are all'} {rel} the {dest.label}")
+            outcome.append(
+                f"the {', '.join(o.label for o in objs)} {'is' if len(objs) == 1 else 'are all'} {rel} the {dest.label}"  # noqa: E501
+            )
             # Small things first (the paper: a big apple placed first can crowd out the rest).
             steps += self._moves([(o, dest) for o in sorted(objs, key=_size)], obs)
             excluded = [o for o in obs.objects if o.name in intent.objects.exclude_names]
@@ -204,7 +268,9 @@ class RulesBrain:
                 goal.append({"pred": "not_in", "objects": [o.name], "container": dest.name})
                 outcome.append(f"the {o.label} is not {rel} the {dest.label}")
         if pending_split is not None:
-            raise _Refuse("some of them go there, and the rest where? Say for example 'and the rest into the red plate'")
+            raise _Refuse(
+                "some of them go there, and the rest where? Say for example 'and the rest into the red plate'"  # noqa: E501
+            )
         plan = Plan(steps=tuple(steps), expected_outcome="; ".join(outcome) + ".", goal=tuple(goal))
         return self._skip_done(plan, obs)
 
@@ -212,7 +278,9 @@ class RulesBrain:
         steps = []
         for o, c in pairs:
             rel = "on" if c.category == "plate" else "into"
-            steps.append(Step(f"Put the {o.label} {rel} the {c.label}.", "pick_place", (o.label, c.label)))
+            steps.append(
+                Step(f"Put the {o.label} {rel} the {c.label}.", "pick_place", (o.label, c.label))
+            )
         return steps
 
     def _skip_done(self, plan: Plan, obs: Observation) -> Plan:
@@ -223,24 +291,34 @@ class RulesBrain:
         for step in plan.steps:
             a = by_label.get(step.args[0]) if step.args else None
             b = by_label.get(step.args[1]) if len(step.args) > 1 else None
-            done = a is not None and b is not None and (
-                goals.is_in(a, b) if step.skill == "pick_place" else goals.is_on(a, b)
+            done = (
+                a is not None
+                and b is not None
+                and (goals.is_in(a, b) if step.skill == "pick_place" else goals.is_on(a, b))
             )
-            if step.skill == "stack_on" or (step.skill == "pick_place" and b is not None and not b.is_container):
+            if step.skill == "stack_on" or (
+                step.skill == "pick_place" and b is not None and not b.is_container
+            ):
                 stack_ok = stack_ok and done
                 done = stack_ok
             if not done:
                 keep.append(step)
         if not keep and plan.steps:
-            return Plan(steps=(), expected_outcome=plan.expected_outcome, goal=plan.goal,
-                        message="that is already done")
+            return Plan(
+                steps=(),
+                expected_outcome=plan.expected_outcome,
+                goal=plan.goal,
+                message="that is already done",
+            )
         return Plan(steps=tuple(keep), expected_outcome=plan.expected_outcome, goal=plan.goal)
 
     def convert(self, step: Step, index: int, obs: Observation, feedback: str = "") -> Program:
         if not step.skill:
             raise BrainError(f"step {index + 1} has no skill call: {step.text}")
         args = ", ".join(json.dumps(a) for a in step.args)
-        reply = step.text.rstrip(".").replace("Put", "I put", 1).replace("Stack", "I stacked", 1) + "."
+        reply = (
+            step.text.rstrip(".").replace("Put", "I put", 1).replace("Stack", "I stacked", 1) + "."
+        )
         return Program(step_index=index, source=f"vlamove.{step.skill}({args})", reply=reply)
 
     def evaluate(self, plan: Plan, obs: Observation) -> Verdict:

@@ -18,24 +18,58 @@ POLITE = re.compile(
 )
 STACK_VERBS = ("stack", "pile", "build a tower", "tower", "put on top of each other")
 PLACE_VERBS = (
-    "put", "place", "move", "drop", "pack", "store", "tidy up", "tidy", "organize", "organise",
-    "sort", "clean up", "clear", "get", "bring", "transfer", "throw", "load", "set", "lay", "goes",
-    "go", "pick up", "take", "stow",
+    "put",
+    "place",
+    "move",
+    "drop",
+    "pack",
+    "store",
+    "tidy up",
+    "tidy",
+    "organize",
+    "organise",
+    "sort",
+    "clean up",
+    "clear",
+    "get",
+    "bring",
+    "transfer",
+    "throw",
+    "load",
+    "set",
+    "lay",
+    "goes",
+    "go",
+    "pick up",
+    "take",
+    "stow",
 )
 PREPS = ("on top of", "inside of", "inside", "into", "onto", "in to", "on to", "in", "on", "to")
-EXCEPT = (r"(?:except for|except|excluding|but not|other than|apart from|besides|but|not including|without|"
-          r"leave|leaving|keep|keeping|not)")
+EXCEPT = (
+    r"(?:except for|except|excluding|but not|other than|apart from|besides|but|not including|without|"
+    r"leave|leaving|keep|keeping|not)"
+)
 NUMBERS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "a pair of": 2}
-LOCATIONS = re.compile(r"\b(on|from|off|at|across) (the )?(desk|table|tabletop|workspace|floor|mat)\b")
+LOCATIONS = re.compile(
+    r"\b(on|from|off|at|across) (the )?(desk|table|tabletop|workspace|floor|mat)\b"
+)
 ORDER = re.compile(
     r"(?:in |by |from )?(?P<dir>reverse alphabetical|alphabetical|ascending|descending|increasing|decreasing|"
     r"most to fewest|fewest to most|least to most|most to least|largest to smallest|smallest to largest)"
     r"(?: order)?(?: (?:based on|according to|by|of|in) (?:the )?(?:number of )?(?P<attr>corners|sides|vertices|edges|size))?"
 )
-ORDER_ATTR = re.compile(r"(?:based on|according to|by|in order of) (?:the )?(?:number of )?(corners|sides|vertices|edges)")
-SUPERLATIVE = re.compile(r"(?:with|that has|having) the (most|fewest|least|largest number of|smallest number of) (sides|corners|vertices|edges)")
-MATCH_SAME = re.compile(r"\b(that|which)? ?(matches|match|matching|of the same|same|with the same|of its|its own)\b.*?(colou?r)?")
-MATCH_DIFF = re.compile(r"\b(non-matching|nonmatching|not matching|different|another|other|wrong|mismatched|a different)\b[^,]*?colou?r")
+ORDER_ATTR = re.compile(
+    r"(?:based on|according to|by|in order of) (?:the )?(?:number of )?(corners|sides|vertices|edges)"
+)
+SUPERLATIVE = re.compile(
+    r"(?:with|that has|having) the (most|fewest|least|largest number of|smallest number of) (sides|corners|vertices|edges)"
+)
+MATCH_SAME = re.compile(
+    r"\b(that|which)? ?(matches|match|matching|of the same|same|with the same|of its|its own)\b.*?(colou?r)?"
+)
+MATCH_DIFF = re.compile(
+    r"\b(non-matching|nonmatching|not matching|different|another|other|wrong|mismatched|a different)\b[^,]*?colou?r"
+)
 
 
 class ParseError(ValueError):
@@ -85,13 +119,31 @@ def vocabulary() -> dict[str, tuple[str, str]]:
     for cat, words in CATEGORY_WORDS.items():
         for w in words:
             vocab[w] = ("category", cat)
-    for w in ("object", "objects", "item", "items", "thing", "things", "everything", "all of it", "stuff",
-              "everything else", "all objects", "all items", "shape", "shapes"):
+    for w in (
+        "object",
+        "objects",
+        "item",
+        "items",
+        "thing",
+        "things",
+        "everything",
+        "all of it",
+        "stuff",
+        "everything else",
+        "all objects",
+        "all items",
+        "shape",
+        "shapes",
+    ):
         vocab[w] = ("all", "")
     for name, e in catalog().items():
         phrases = {e.label.lower(), name.replace("_", " "), *(a.lower() for a in e.aliases)}
         if e.letter:
-            phrases |= {f"letter {e.letter.lower()}", f"{e.letter.lower()} block", f"the letter {e.letter.lower()}"}
+            phrases |= {
+                f"letter {e.letter.lower()}",
+                f"{e.letter.lower()} block",
+                f"the letter {e.letter.lower()}",
+            }
         for ph in phrases:
             if len(ph) == 1:
                 continue  # bare letters are handled by 'letter x' phrases only
@@ -145,7 +197,10 @@ def _selector(phrase: str) -> Selector:
     sup = SUPERLATIVE.search(phrase)
     superlative = None
     if sup:
-        superlative = ("most" if sup.group(1) in ("most", "largest number of") else "fewest", "sides")
+        superlative = (
+            "most" if sup.group(1) in ("most", "largest number of") else "fewest",
+            "sides",
+        )
     count = next((v for k, v in NUMBERS.items() if re.search(rf"\b{k}\b", phrase)), None)
     digits = re.search(r"\b(\d+)\b", phrase)
     if digits:
@@ -153,7 +208,8 @@ def _selector(phrase: str) -> Selector:
     return Selector(
         names=tuple(v for k, v, _ in nouns if k == "name"),
         categories=tuple(v for k, v, _ in nouns if k == "category"),
-        everything=any(k == "all" for k, _, _ in nouns) or bool(re.search(r"\beverything\b", phrase)),
+        everything=any(k == "all" for k, _, _ in nouns)
+        or bool(re.search(r"\beverything\b", phrase)),
         colors=colors,
         symmetric=symmetric,
         superlative=superlative,
@@ -174,14 +230,16 @@ def _split_dest(body: str) -> tuple[str, str]:
     best = None
     for prep in PREPS:
         for m in re.finditer(rf"\b{prep}\b ", body):
-            tail = body[m.end():]
-            if LOCATIONS.match(f"on {tail}") and re.match(r"(the )?(desk|table|tabletop|workspace|floor|mat)\b", tail):
+            tail = body[m.end() :]
+            if LOCATIONS.match(f"on {tail}") and re.match(
+                r"(the )?(desk|table|tabletop|workspace|floor|mat)\b", tail
+            ):
                 continue
             if best is None or m.start() > best[0]:
                 best = (m.start(), m.end())
     if best is None:
         return body, ""
-    return body[: best[0]].strip(), body[best[1]:].strip()
+    return body[: best[0]].strip(), body[best[1] :].strip()
 
 
 def _order(text: str) -> tuple[tuple[str, str] | None, str]:
@@ -190,16 +248,22 @@ def _order(text: str) -> tuple[tuple[str, str] | None, str]:
         return None, text
     d = m.group("dir")
     attr = m.group("attr") or ""
-    rest = text[: m.start()] + " " + text[m.end():]
+    rest = text[: m.start()] + " " + text[m.end() :]
     if not attr:
         a2 = ORDER_ATTR.search(rest)
         if a2:
             attr = a2.group(1)
-            rest = rest[: a2.start()] + " " + rest[a2.end():]
+            rest = rest[: a2.start()] + " " + rest[a2.end() :]
     if "alphabetical" in d:
         return ("letter", "desc" if "reverse" in d else "asc"), rest
     key = "size" if (attr == "size" or "largest" in d or "smallest" in d) else "sides"
-    desc = d in ("descending", "decreasing", "most to fewest", "most to least", "largest to smallest")
+    desc = d in (
+        "descending",
+        "decreasing",
+        "most to fewest",
+        "most to least",
+        "largest to smallest",
+    )
     return (key, "desc" if desc else "asc"), rest
 
 
@@ -215,7 +279,9 @@ def _clauses(text: str) -> list[str]:
         part = piece.strip(" ,")
         if not part:
             continue
-        has_dest = bool(_split_dest(part)[1]) or any(re.match(rf"{v}\b", part) for v in PLACE_VERBS + STACK_VERBS)
+        has_dest = bool(_split_dest(part)[1]) or any(
+            re.match(rf"{v}\b", part) for v in PLACE_VERBS + STACK_VERBS
+        )
         joined = f"{out[-1]} {sep} {part}" if out else part
         if out and not has_dest:
             out[-1] = joined
@@ -229,7 +295,9 @@ def _clauses(text: str) -> list[str]:
 def parse(instruction: str) -> list[Intent]:
     text = clean(instruction)
     if not text:
-        raise ParseError("I didn't catch an instruction; say for example 'put the apple on the plate'")
+        raise ParseError(
+            "I didn't catch an instruction; say for example 'put the apple on the plate'"
+        )
     intents: list[Intent] = []
     verb_kind = ""
     for clause in _clauses(text):
@@ -245,8 +313,14 @@ def parse(instruction: str) -> list[Intent]:
             )
         verb_kind = kind
         order, clause = _order(clause)
-        body = re.sub(rf"^.*?\b({'|'.join(map(re.escape, STACK_VERBS + PLACE_VERBS))})\b", "", clause).strip()
-        body = re.sub(r"\b(sequentially|one by one|one on top of (?:the )?other|on top of each other|up|away|neatly|together)\b", " ", body)
+        body = re.sub(
+            rf"^.*?\b({'|'.join(map(re.escape, STACK_VERBS + PLACE_VERBS))})\b", "", clause
+        ).strip()
+        body = re.sub(
+            r"\b(sequentially|one by one|one on top of (?:the )?other|on top of each other|up|away|neatly|together)\b",
+            " ",
+            body,
+        )
         body = re.sub(r"\s+", " ", body).strip()
         obj_phrase, dest = _split_dest(body)
         exc = re.search(rf"\b{EXCEPT}\b .*$", dest)
@@ -257,15 +331,25 @@ def parse(instruction: str) -> list[Intent]:
         match = ""
         if dest and MATCH_DIFF.search(dest):
             match = "different_color"
-        elif dest and re.search(r"\b(match|matches|matching|same colou?r|its colou?r|their colou?r)\b", dest):
+        elif dest and re.search(
+            r"\b(match|matches|matching|same colou?r|its colou?r|their colou?r)\b", dest
+        ):
             match = "same_color"
         if match:
             dest = re.sub(r"\b(that|which|with|of|a|an|the)\b.*$", "", dest).strip() or dest
-            dest = "bowl" if "bowl" in body else (find_nouns(dest)[0][2] if find_nouns(dest) else dest)
+            dest = (
+                "bowl" if "bowl" in body else (find_nouns(dest)[0][2] if find_nouns(dest) else dest)
+            )
         rest = bool(re.match(r"(the )?(rest|remaining|others|remainder|other ones)\b", obj_phrase))
         sel = _selector(obj_phrase) if not rest else Selector(words=obj_phrase)
         split = bool(re.match(r"(some|half|a few|part) (of )?", obj_phrase))
-        if kind == "place" and not sel.names and not sel.categories and not sel.everything and not rest:
+        if (
+            kind == "place"
+            and not sel.names
+            and not sel.categories
+            and not sel.everything
+            and not rest
+        ):
             raise ParseError(f"which objects do you mean by '{obj_phrase or clause}'?")
         intents.append(Intent(kind, sel, dest, match, split, rest, order))
     return intents

@@ -1,4 +1,4 @@
-"""AgentSession: one scene (sim or real arm) + brain + loop; what `pfea run` and the daemon drive."""
+"""AgentSession: one scene + brain + loop; what `pfea run` and the daemon drive."""
 
 from __future__ import annotations
 
@@ -33,7 +33,9 @@ def make_brain(cfg: Config, name: str | None = None) -> Brain:
             return OpenAIBrain.from_config(cfg)
         except LlmError as exc:
             raise SessionError(str(exc)) from None
-    raise SessionError(f"unknown brain '{name}'; choose one of: {', '.join(BRAINS)} ([agent] brain)")
+    raise SessionError(
+        f"unknown brain '{name}'; choose one of: {', '.join(BRAINS)} ([agent] brain)"
+    )
 
 
 class AgentSession:
@@ -58,8 +60,12 @@ class AgentSession:
         self.rig: Rig = make_rig(cfg, scene, seed, replace=task.replace if task else None, gui=gui)
         self._report = report or (lambda line: None)
         self.loop = AgentLoop(
-            self.brain, self.rig.skills, self.rig.detector, cfg.agent.max_attempts,
-            report=lambda line: self._report(line), fallback=fallback,
+            self.brain,
+            self.rig.skills,
+            self.rig.detector,
+            cfg.agent.max_attempts,
+            report=lambda line: self._report(line),
+            fallback=fallback,
         )
 
     def run(self, instruction: str) -> RunResult:

@@ -127,4 +127,6 @@ def load_extrinsics(path: str | Path) -> np.ndarray:
 
 
 def save_extrinsics(path: str | Path, cam_to_world: np.ndarray, **extra: object) -> None:
-    Path(path).write_text(json.dumps({"cam_to_world": np.asarray(cam_to_world).tolist(), **extra}, indent=2))
+    Path(path).write_text(
+        json.dumps({"cam_to_world": np.asarray(cam_to_world).tolist(), **extra}, indent=2)
+    )

@@ -78,8 +78,13 @@ class SimMaskDetector:
                 attrs["footprint"] = geo["footprint"]
             views.append(
                 ObjectView(
-                    name=entry.name, label=entry.label, category=entry.category, color=entry.color,
-                    position=geo["position"], aabb_min=geo["aabb_min"], aabb_max=geo["aabb_max"],  # type: ignore[arg-type]
+                    name=entry.name,
+                    label=entry.label,
+                    category=entry.category,
+                    color=entry.color,
+                    position=geo["position"],
+                    aabb_min=geo["aabb_min"],
+                    aabb_max=geo["aabb_max"],  # type: ignore[arg-type]
                     yaw=float(geo["yaw"]),  # type: ignore[arg-type]
                     attributes={**attrs, "pixels": int(len(us))},
                 )

@@ -46,6 +46,9 @@ def ground(phrase: str, obs: Observation, exclude: tuple[str, ...] = ()) -> Obje
         raise GroundingError("no object named")
     objs = [o for o in obs.objects if o.name not in exclude]
     exact = [o for o in objs if want in names_for(o)]
+    if len(exact) > 1:  # 'white plate' names the white plate, not also the plain (white) plate
+        by_label = [o for o in exact if normalise(o.label) == want]
+        exact = by_label or exact
     if len(exact) == 1:
         return exact[0]
     if not exact:
@@ -54,8 +57,14 @@ def ground(phrase: str, obs: Observation, exclude: tuple[str, ...] = ()) -> Obje
         colour = next((w for w in words if any(o.color == w for o in objs)), None)
         rest = " ".join(w for w in words if w != colour)
         exact = [
-            o for o in objs
-            if (not rest or rest in ("one", "thing", "object") or rest in _category_words(o) or rest == o.label.split()[-1])
+            o
+            for o in objs
+            if (
+                not rest
+                or rest in ("one", "thing", "object")
+                or rest in _category_words(o)
+                or rest == o.label.split()[-1]
+            )
             and (colour is None or o.color == colour)
         ]
         if len(exact) == 1:
@@ -64,7 +73,8 @@ def ground(phrase: str, obs: Observation, exclude: tuple[str, ...] = ()) -> Obje
         raise GroundingError(f"I don't see {_a(want)} {want}")
     labels = tuple(o.label for o in exact)
     raise GroundingError(
-        f"which {want}: {', '.join('the ' + lab for lab in labels[:-1])} or the {labels[-1]}?", tuple(o.name for o in exact)
+        f"which {want}: {', '.join('the ' + lab for lab in labels[:-1])} or the {labels[-1]}?",
+        tuple(o.name for o in exact),
     )
 
 

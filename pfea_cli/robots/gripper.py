@@ -63,18 +63,35 @@ class Robotiq2F85:
         for name, mult in MIMIC.items():
             j = joints[name]
             # Mimic joints must be free: disable the default velocity motor.
-            p.setJointMotorControl2(body, j, p.VELOCITY_CONTROL, targetVelocity=0, force=0, physicsClientId=cid)
+            p.setJointMotorControl2(
+                body, j, p.VELOCITY_CONTROL, targetVelocity=0, force=0, physicsClientId=cid
+            )
             c = p.createConstraint(
-                body, self.driver, body, j, p.JOINT_GEAR, (1, 0, 0), (0, 0, 0), (0, 0, 0), physicsClientId=cid
+                body,
+                self.driver,
+                body,
+                j,
+                p.JOINT_GEAR,
+                (1, 0, 0),
+                (0, 0, 0),
+                (0, 0, 0),
+                physicsClientId=cid,
             )
             p.changeConstraint(c, gearRatio=-mult, maxForce=200, erp=1.0, physicsClientId=cid)
         for link in list(self.left | self.right):
-            p.changeDynamics(body, link, lateralFriction=1.5, spinningFriction=0.01, physicsClientId=cid)
+            p.changeDynamics(
+                body, link, lateralFriction=1.5, spinningFriction=0.01, physicsClientId=cid
+            )
         self._drive(OPEN, force=50)
 
     def _drive(self, angle: float, force: float) -> None:
         p.setJointMotorControl2(
-            self.body, self.driver, p.POSITION_CONTROL, targetPosition=angle, force=force, maxVelocity=2.0,
+            self.body,
+            self.driver,
+            p.POSITION_CONTROL,
+            targetPosition=angle,
+            force=force,
+            maxVelocity=2.0,
             physicsClientId=self.cid,
         )
 
@@ -129,8 +146,16 @@ class Robotiq2F85:
             inv_pos, inv_orn = p.invertTransform(tcp[4], tcp[5])
             rel_pos, rel_orn = p.multiplyTransforms(inv_pos, inv_orn, pos, orn)
             self._attached = p.createConstraint(
-                self.body, self.tcp, obj, -1, p.JOINT_FIXED, (0, 0, 0), rel_pos, (0, 0, 0),
-                parentFrameOrientation=rel_orn, physicsClientId=self.cid,
+                self.body,
+                self.tcp,
+                obj,
+                -1,
+                p.JOINT_FIXED,
+                (0, 0, 0),
+                rel_pos,
+                (0, 0, 0),
+                parentFrameOrientation=rel_orn,
+                physicsClientId=self.cid,
             )
             p.changeConstraint(self._attached, maxForce=60, physicsClientId=self.cid)
             self.assists += 1

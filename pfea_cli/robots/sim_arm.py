@@ -68,10 +68,14 @@ class _Kinematics:
 
     def tcp_position(self, q: np.ndarray) -> np.ndarray:
         self.set(q)
-        state = p.getLinkState(self.body, self.tcp, computeForwardKinematics=True, physicsClientId=self.cid)
+        state = p.getLinkState(
+            self.body, self.tcp, computeForwardKinematics=True, physicsClientId=self.cid
+        )
         return np.array(state[4])
 
-    def solve(self, q0: np.ndarray, pos: np.ndarray, orn: tuple[float, ...], tol: float) -> tuple[np.ndarray, float]:
+    def solve(
+        self, q0: np.ndarray, pos: np.ndarray, orn: tuple[float, ...], tol: float
+    ) -> tuple[np.ndarray, float]:
         q = np.array(q0, dtype=float)
         err = float("inf")
         for _ in range(20):
@@ -146,10 +150,14 @@ class SimArm:
         self.kin.close()
 
     def q(self) -> np.ndarray:
-        return np.array([s[0] for s in p.getJointStates(self.body, self.joints, physicsClientId=self.cid)])
+        return np.array(
+            [s[0] for s in p.getJointStates(self.body, self.joints, physicsClientId=self.cid)]
+        )
 
     def tool_pose(self) -> Pose:
-        st = p.getLinkState(self.body, self.tcp_link, computeForwardKinematics=True, physicsClientId=self.cid)
+        st = p.getLinkState(
+            self.body, self.tcp_link, computeForwardKinematics=True, physicsClientId=self.cid
+        )
         yaw = p.getEulerFromQuaternion(st[5])[2]
         return Pose(st[4][0], st[4][1], st[4][2], yaw)
 
@@ -160,7 +168,9 @@ class SimArm:
     def reset_home(self) -> None:
         """Put the arm at home instantly (scene construction only, before anything is placed)."""
         h = self.settings.home
-        q, _ = self.kin.solve(np.array(REST_POSE), np.array(h), down_orientation(0.0), self.settings.ik_tolerance_m)
+        q, _ = self.kin.solve(
+            np.array(REST_POSE), np.array(h), down_orientation(0.0), self.settings.ik_tolerance_m
+        )
         for j, a in zip(self.joints, q):
             p.resetJointState(self.body, j, float(a), physicsClientId=self.cid)
         self._hold(q)
@@ -179,13 +189,19 @@ class SimArm:
         for k in range(1, n_way + 1):
             f = k / n_way
             xyz = np.array(start.xyz) + f * (np.array(pose.xyz) - np.array(start.xyz))
-            q_goal, err = self.kin.solve(q_prev, xyz, down_orientation(yaw0 + f * dyaw), self.settings.ik_tolerance_m)
+            q_goal, err = self.kin.solve(
+                q_prev, xyz, down_orientation(yaw0 + f * dyaw), self.settings.ik_tolerance_m
+            )
             if err > 0.005:
                 raise ArmError(
                     f"({pose.x:.2f}, {pose.y:.2f}, {pose.z:.2f}) m is out of the arm's reach "
                     f"(IK error {err * 1000:.0f} mm)"
                 )
-            seg = float(np.linalg.norm(xyz - np.array(self.tool_pose().xyz))) if k == 1 else dist / n_way
+            seg = (
+                float(np.linalg.norm(xyz - np.array(self.tool_pose().xyz)))
+                if k == 1
+                else dist / n_way
+            )
             self._track(q_prev, q_goal, seg / v)
             q_prev = q_goal
         self._settle(q_prev)

@@ -38,7 +38,11 @@ _TINY_INERTIAL = (
 
 def _add_inertials(body: str) -> str:
     """Links without <inertial> get mass 1 kg in PyBullet (a 1 kg finger pad!); give them 1 g."""
-    body = re.sub(r'<link name="([^"]+)"\s*/>', lambda m: f'<link name="{m.group(1)}">{_TINY_INERTIAL}</link>', body)
+    body = re.sub(
+        r'<link name="([^"]+)"\s*/>',
+        lambda m: f'<link name="{m.group(1)}">{_TINY_INERTIAL}</link>',
+        body,
+    )
 
     def fix(m: re.Match[str]) -> str:
         block = m.group(0)
@@ -57,7 +61,11 @@ def _absolute_meshes(body: str, base_dir: Path) -> str:
 def _prefix(body: str, prefix: str) -> str:
     body = re.sub(r'<link name="([^"]+)"', lambda m: f'<link name="{prefix}{m.group(1)}"', body)
     body = re.sub(r'<joint name="([^"]+)"', lambda m: f'<joint name="{prefix}{m.group(1)}"', body)
-    body = re.sub(r'(parent|child) link="([^"]+)"', lambda m: f'{m.group(1)} link="{prefix}{m.group(2)}"', body)
+    body = re.sub(
+        r'(parent|child) link="([^"]+)"',
+        lambda m: f'{m.group(1)} link="{prefix}{m.group(2)}"',
+        body,
+    )
     body = re.sub(r'mimic joint="([^"]+)"', lambda m: f'mimic joint="{prefix}{m.group(1)}"', body)
     return body
 
@@ -85,7 +93,7 @@ def combined_urdf() -> Path:
   </joint>
 """
     arm, grip = _add_inertials(arm), _add_inertials(grip)
-    text = f'<?xml version="1.0" ?>\n<robot name="ur5e_robotiq_2f_85">\n{arm}\n{grip}\n{mount}</robot>\n'
+    text = f'<?xml version="1.0" ?>\n<robot name="ur5e_robotiq_2f_85">\n{arm}\n{grip}\n{mount}</robot>\n'  # noqa: E501
     digest = hashlib.sha256(text.encode()).hexdigest()[:12]
     out_dir = Path(os.environ.get("PFEA_CACHE", Path(tempfile.gettempdir()) / "pfea-cache"))
     out_dir.mkdir(parents=True, exist_ok=True)

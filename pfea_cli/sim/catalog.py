@@ -9,7 +9,18 @@ from pathlib import Path
 from typing import Any
 
 CATALOG_PATH = Path(__file__).with_name("catalog.toml")
-SHAPES = {"box", "prism", "cylinder", "sphere", "ellipsoid", "capsule", "compound", "bowl", "tray", "plate"}
+SHAPES = {
+    "box",
+    "prism",
+    "cylinder",
+    "sphere",
+    "ellipsoid",
+    "capsule",
+    "compound",
+    "bowl",
+    "tray",
+    "plate",
+}
 CATEGORY_WORDS = {
     "letter": ("letter", "letters", "letter block", "letter blocks"),
     "block": ("block", "blocks", "cube", "cubes", "object", "objects", "shape", "shapes"),
@@ -17,7 +28,15 @@ CATEGORY_WORDS = {
     "fruit": ("fruit", "fruits", "food"),
     "plate": ("plate", "plates", "dish", "dishes"),
     "snack": ("snack", "snacks"),
-    "daily": ("daily-use item", "daily-use items", "daily item", "daily items", "toiletries", "item", "items"),
+    "daily": (
+        "daily-use item",
+        "daily-use items",
+        "daily item",
+        "daily items",
+        "toiletries",
+        "item",
+        "items",
+    ),
     "tool": ("tool", "tools"),
     "box": ("box", "boxes"),
 }
@@ -73,8 +92,23 @@ class Entry:
         return a
 
 
-_KNOWN = {"label", "category", "color", "shape", "sides", "letter", "symmetric", "container", "aliases",
-          "size", "radius", "height", "length", "parts", "wall"}
+_KNOWN = {
+    "label",
+    "category",
+    "color",
+    "shape",
+    "sides",
+    "letter",
+    "symmetric",
+    "container",
+    "aliases",
+    "size",
+    "radius",
+    "height",
+    "length",
+    "parts",
+    "wall",
+}
 
 
 def _entry(name: str, raw: dict[str, Any], colors: dict[str, list[float]]) -> Entry:
@@ -85,7 +119,9 @@ def _entry(name: str, raw: dict[str, Any], colors: dict[str, list[float]]) -> En
         if key not in raw:
             raise CatalogError(f"catalog object '{name}' needs '{key}'")
     if raw["shape"] not in SHAPES:
-        raise CatalogError(f"catalog object '{name}': shape '{raw['shape']}' is not one of {sorted(SHAPES)}")
+        raise CatalogError(
+            f"catalog object '{name}': shape '{raw['shape']}' is not one of {sorted(SHAPES)}"
+        )
     if raw["color"] not in colors:
         raise CatalogError(f"catalog object '{name}': colour '{raw['color']}' is not in [colors]")
     dims = {k: raw[k] for k in ("size", "radius", "height", "length", "parts", "wall") if k in raw}

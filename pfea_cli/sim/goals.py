@@ -73,7 +73,9 @@ def is_on(obj: ObjectView, base: ObjectView) -> bool:
     return abs(obj.aabb_min[2] - base.top_z) <= ON_Z_TOL_M
 
 
-def select(state: Sequence[ObjectView], selector: str | Sequence[str], exclude: Sequence[str] = ()) -> list[ObjectView]:
+def select(
+    state: Sequence[ObjectView], selector: str | Sequence[str], exclude: Sequence[str] = ()
+) -> list[ObjectView]:
     """Resolve a selector (or a list of names/selectors) against the state."""
     if not isinstance(selector, str):
         out: list[ObjectView] = []
@@ -100,7 +102,9 @@ def select(state: Sequence[ObjectView], selector: str | Sequence[str], exclude: 
             if not views:
                 raise GoalError(f"goal names '{term}', which is not in the scene")
         else:
-            raise GoalError(f"unknown selector '{term}'; use a name, category:, color:, most:, fewest: or all")
+            raise GoalError(
+                f"unknown selector '{term}'; use a name, category:, color:, most:, fewest: or all"
+            )
     return [v for v in views if v.name not in exclude]
 
 
@@ -158,7 +162,9 @@ def check_clause(state: Sequence[ObjectView], clause: dict[str, Any]) -> list[st
     return problems
 
 
-def _check_stack(state: Sequence[ObjectView], objs: list[ObjectView], clause: dict[str, Any]) -> list[str]:
+def _check_stack(
+    state: Sequence[ObjectView], objs: list[ObjectView], clause: dict[str, Any]
+) -> list[str]:
     order = clause.get("order", "given")
     base = select(state, clause["base"])[0] if clause.get("base") else None
     if order == "any":

@@ -69,7 +69,7 @@ def _ellipsoid_mesh(a: float, b: float, c: float, n: int = 12) -> tuple[list, li
 
 
 def _cube_mesh(half: list[float]) -> tuple[list, list, list, list]:
-    """A box with per-face UVs spanning the whole texture (PyBullet's GEOM_BOX maps only a corner)."""
+    """A box whose faces each show the whole texture (PyBullet's GEOM_BOX maps a corner)."""
     hx, hy, hz = half
     faces = [  # (normal, four corners counter-clockwise seen from outside)
         ((0, 0, 1), [(-hx, -hy, hz), (hx, -hy, hz), (hx, hy, hz), (-hx, hy, hz)]),
@@ -95,7 +95,9 @@ def _letter_texture(cid: int, letter: str) -> int:
     path = cache / f"letter_{letter}.png"
     if not path.exists():
         img = np.full((128, 128, 3), (115, 175, 210), np.uint8)  # tan, BGR
-        cv2.putText(img, letter, (22, 108), cv2.FONT_HERSHEY_SIMPLEX, 3.6, (20, 20, 20), 12, cv2.LINE_AA)
+        cv2.putText(
+            img, letter, (22, 108), cv2.FONT_HERSHEY_SIMPLEX, 3.6, (20, 20, 20), 12, cv2.LINE_AA
+        )
         tmp = path.with_suffix(f".{os.getpid()}.png")
         cv2.imwrite(str(tmp), img)
         tmp.replace(path)
@@ -108,13 +110,17 @@ def _ring_parts(radius: float, height: float, wall: float, segments: int, z0: fl
     parts = []
     for k in range(segments):
         a = 2 * math.pi * k / segments
-        pos = ((radius + wall / 2) * math.cos(a), (radius + wall / 2) * math.sin(a), z0 + height / 2)
+        pos = (
+            (radius + wall / 2) * math.cos(a),
+            (radius + wall / 2) * math.sin(a),
+            z0 + height / 2,
+        )
         parts.append((pos, (wall / 2, seg_len / 2, height / 2), a))
     return parts
 
 
 def _compound(cid: int, parts: list[tuple], rgba: list[float], mass: float, pos, orn) -> int:
-    """A body made of boxes (position, half extents, yaw) and cylinders (position, radius, height)."""
+    """A body of boxes (position, half extents, yaw) and cylinders (position, (radius, h), yaw)."""
     types, halves, radii, lengths, frames, orns = [], [], [], [], [], []
     for part in parts:
         position, dims, yaw = part
@@ -131,15 +137,27 @@ def _compound(cid: int, parts: list[tuple], rgba: list[float], mass: float, pos,
             radii.append(0)
             lengths.append(0)
     col = p.createCollisionShapeArray(
-        shapeTypes=types, halfExtents=halves, radii=radii, lengths=lengths,
-        collisionFramePositions=frames, collisionFrameOrientations=orns, physicsClientId=cid,
-    )
-    vis = p.createVisualShapeArray(
-        shapeTypes=types, halfExtents=halves, radii=radii, lengths=lengths,
-        visualFramePositions=frames, visualFrameOrientations=orns, rgbaColors=[rgba] * len(types),
+        shapeTypes=types,
+        halfExtents=halves,
+        radii=radii,
+        lengths=lengths,
+        collisionFramePositions=frames,
+        collisionFrameOrientations=orns,
         physicsClientId=cid,
     )
-    return p.createMultiBody(mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid)
+    vis = p.createVisualShapeArray(
+        shapeTypes=types,
+        halfExtents=halves,
+        radii=radii,
+        lengths=lengths,
+        visualFramePositions=frames,
+        visualFrameOrientations=orns,
+        rgbaColors=[rgba] * len(types),
+        physicsClientId=cid,
+    )
+    return p.createMultiBody(
+        mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid
+    )
 
 
 def base_height(entry: Entry) -> float:
@@ -173,48 +191,95 @@ def build(cid: int, entry: Entry, x: float, y: float, yaw: float) -> int:
         if entry.letter:
             verts, idx, norms, uvs = _cube_mesh(half)
             vis = p.createVisualShape(
-                p.GEOM_MESH, vertices=verts, indices=idx, normals=norms, uvs=uvs, physicsClientId=cid
+                p.GEOM_MESH,
+                vertices=verts,
+                indices=idx,
+                normals=norms,
+                uvs=uvs,
+                physicsClientId=cid,
             )
         else:
-            vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=cid)
-        body = p.createMultiBody(mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid)
+            vis = p.createVisualShape(
+                p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=cid
+            )
+        body = p.createMultiBody(
+            mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid
+        )
         if entry.letter:
             tex = _letter_texture(cid, entry.letter)
-            p.changeVisualShape(body, -1, textureUniqueId=tex, rgbaColor=[1, 1, 1, 1], physicsClientId=cid)
+            p.changeVisualShape(
+                body, -1, textureUniqueId=tex, rgbaColor=[1, 1, 1, 1], physicsClientId=cid
+            )
     elif s == "prism":
         verts, idx, norms = _prism_mesh(d["sides"], d["radius"], d["height"])
         col = p.createCollisionShape(p.GEOM_MESH, vertices=verts, physicsClientId=cid)
         vis = p.createVisualShape(
-            p.GEOM_MESH, vertices=verts, indices=idx, normals=norms, rgbaColor=rgba, physicsClientId=cid
+            p.GEOM_MESH,
+            vertices=verts,
+            indices=idx,
+            normals=norms,
+            rgbaColor=rgba,
+            physicsClientId=cid,
         )
-        body = p.createMultiBody(mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid)
+        body = p.createMultiBody(
+            mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid
+        )
     elif s == "cylinder":
-        col = p.createCollisionShape(p.GEOM_CYLINDER, radius=d["radius"], height=d["height"], physicsClientId=cid)
-        vis = p.createVisualShape(
-            p.GEOM_CYLINDER, radius=d["radius"], length=d["height"], rgbaColor=rgba, physicsClientId=cid
+        col = p.createCollisionShape(
+            p.GEOM_CYLINDER, radius=d["radius"], height=d["height"], physicsClientId=cid
         )
-        body = p.createMultiBody(mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid)
+        vis = p.createVisualShape(
+            p.GEOM_CYLINDER,
+            radius=d["radius"],
+            length=d["height"],
+            rgbaColor=rgba,
+            physicsClientId=cid,
+        )
+        body = p.createMultiBody(
+            mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid
+        )
     elif s == "sphere":
         col = p.createCollisionShape(p.GEOM_SPHERE, radius=d["radius"], physicsClientId=cid)
-        vis = p.createVisualShape(p.GEOM_SPHERE, radius=d["radius"], rgbaColor=rgba, physicsClientId=cid)
-        body = p.createMultiBody(mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid)
+        vis = p.createVisualShape(
+            p.GEOM_SPHERE, radius=d["radius"], rgbaColor=rgba, physicsClientId=cid
+        )
+        body = p.createMultiBody(
+            mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid
+        )
     elif s == "ellipsoid":
         verts, idx, norms = _ellipsoid_mesh(*d["size"])
         col = p.createCollisionShape(p.GEOM_MESH, vertices=verts, physicsClientId=cid)
         vis = p.createVisualShape(
-            p.GEOM_MESH, vertices=verts, indices=idx, normals=norms, rgbaColor=rgba, physicsClientId=cid
+            p.GEOM_MESH,
+            vertices=verts,
+            indices=idx,
+            normals=norms,
+            rgbaColor=rgba,
+            physicsClientId=cid,
         )
-        body = p.createMultiBody(mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid)
+        body = p.createMultiBody(
+            mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid
+        )
     elif s == "capsule":
         lie = p.getQuaternionFromEuler((0, math.pi / 2, 0))
         col = p.createCollisionShape(
-            p.GEOM_CAPSULE, radius=d["radius"], height=d["length"], collisionFrameOrientation=lie, physicsClientId=cid
-        )
-        vis = p.createVisualShape(
-            p.GEOM_CAPSULE, radius=d["radius"], length=d["length"], visualFrameOrientation=lie, rgbaColor=rgba,
+            p.GEOM_CAPSULE,
+            radius=d["radius"],
+            height=d["length"],
+            collisionFrameOrientation=lie,
             physicsClientId=cid,
         )
-        body = p.createMultiBody(mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid)
+        vis = p.createVisualShape(
+            p.GEOM_CAPSULE,
+            radius=d["radius"],
+            length=d["length"],
+            visualFrameOrientation=lie,
+            rgbaColor=rgba,
+            physicsClientId=cid,
+        )
+        body = p.createMultiBody(
+            mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid
+        )
     elif s == "compound":
         boxes = [((dx, dy, dz), (w / 2, ln / 2, h / 2), 0.0) for dx, dy, dz, w, ln, h in d["parts"]]
         body = _compound(cid, boxes, rgba, mass, pos, orn)
@@ -240,7 +305,14 @@ def build(cid: int, entry: Entry, x: float, y: float, yaw: float) -> int:
     else:  # pragma: no cover - catalog validation rejects unknown shapes
         raise ValueError(s)
     p.changeDynamics(
-        body, -1, lateralFriction=1.0, spinningFriction=0.003, rollingFriction=0.0005,
-        restitution=0.0, linearDamping=0.1, angularDamping=0.1, physicsClientId=cid,
+        body,
+        -1,
+        lateralFriction=1.0,
+        spinningFriction=0.003,
+        rollingFriction=0.0005,
+        restitution=0.0,
+        linearDamping=0.1,
+        angularDamping=0.1,
+        physicsClientId=cid,
     )
     return body

@@ -54,12 +54,18 @@ def make_detector(cfg: Config, world: World) -> Detector:
         engines = None  # type: ignore[assignment]
     if engines is not None and engine in engines.ENGINES:
         return engines.ENGINES[engine](cfg, world)
-    raise PerceptionError(f"unknown perception engine '{engine}'; set [perception] engine = \"sim-mask\"")
+    raise PerceptionError(
+        f"unknown perception engine '{engine}'; set [perception] engine = \"sim-mask\""
+    )
 
 
 def make_rig(
-    cfg: Config, scene: int, seed: int, replace: dict[str, str] | None = None,
-    say: Callable[[str], None] | None = None, gui: bool | None = None,
+    cfg: Config,
+    scene: int,
+    seed: int,
+    replace: dict[str, str] | None = None,
+    say: Callable[[str], None] | None = None,
+    gui: bool | None = None,
 ) -> Rig:
     world = build_scene(cfg, scene, seed, replace=replace, gui=gui)
     try:

@@ -48,15 +48,19 @@ def scenes() -> dict[int, Scene]:
 def get_scene(sid: int) -> Scene:
     all_scenes = scenes()
     if sid not in all_scenes:
-        raise SceneError(f"no scene {sid}; scenes are {', '.join(map(str, all_scenes))} (see `pfea scenes`)")
+        raise SceneError(
+            f"no scene {sid}; scenes are {', '.join(map(str, all_scenes))} (see `pfea scenes`)"
+        )
     return all_scenes[sid]
 
 
 def layout(objects: tuple[str, ...], seed: int) -> dict[str, tuple[float, float, float]]:
     """Random (x, y, yaw) per object; containers first (they need the most room)."""
     rng = random.Random(seed)
-    entries = sorted((catalog.get(n) for n in objects), key=lambda e: (not e.container, -max(e.footprint_m)))
-    for attempt in range(200):
+    entries = sorted(
+        (catalog.get(n) for n in objects), key=lambda e: (not e.container, -max(e.footprint_m))
+    )
+    for _attempt in range(200):
         placed: dict[str, tuple[float, float, float, float]] = {}
         ok = True
         for e in entries:
@@ -65,8 +69,14 @@ def layout(objects: tuple[str, ...], seed: int) -> dict[str, tuple[float, float,
             for _ in range(300):
                 x = rng.uniform(TABLE_X[0] + r * 0.6, TABLE_X[1] - r * 0.6)
                 y = rng.uniform(TABLE_Y[0] + r * 0.6, TABLE_Y[1] - r * 0.6)
-                if all(math.hypot(x - px, y - py) > r + pr + GAP_M for px, py, _, pr in placed.values()):
-                    yaw = rng.uniform(-math.pi / 2, math.pi / 2) if not e.container else rng.uniform(-0.4, 0.4)
+                if all(
+                    math.hypot(x - px, y - py) > r + pr + GAP_M for px, py, _, pr in placed.values()
+                ):
+                    yaw = (
+                        rng.uniform(-math.pi / 2, math.pi / 2)
+                        if not e.container
+                        else rng.uniform(-0.4, 0.4)
+                    )
                     placed[e.name] = (x, y, yaw, r)
                     break
             else:

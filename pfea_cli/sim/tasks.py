@@ -58,7 +58,9 @@ def parse_tasks(text: str, source: str = "<tasks>") -> list[Task]:
         where = f"{source}:{_line_of(text, tid) or '?'}: task '{tid}'"
         unknown = set(raw) - _FIELDS
         if unknown:
-            raise TaskError(f"{where}: unknown field(s) {sorted(unknown)}; known: {sorted(_FIELDS)}")
+            raise TaskError(
+                f"{where}: unknown field(s) {sorted(unknown)}; known: {sorted(_FIELDS)}"
+            )
         for key in ("scene", "instruction", "goal"):
             if key not in raw:
                 raise TaskError(f"{where}: missing '{key}'")
@@ -74,7 +76,9 @@ def parse_tasks(text: str, source: str = "<tasks>") -> list[Task]:
             raise TaskError(f"{where}: 'goal' must be a non-empty list of clauses")
         for clause in goal:
             if not isinstance(clause, dict) or clause.get("pred") not in PREDICATES:
-                raise TaskError(f"{where}: goal clause {clause!r} needs pred = one of {', '.join(PREDICATES)}")
+                raise TaskError(
+                    f"{where}: goal clause {clause!r} needs pred = one of {', '.join(PREDICATES)}"
+                )
             bad = set(clause) - _CLAUSE_FIELDS
             if bad:
                 raise TaskError(f"{where}: goal clause has unknown field(s) {sorted(bad)}")

@@ -35,7 +35,9 @@ class Frame:
     """H x W int32 body id per pixel (-1 background)."""
 
 
-def _footprint(e: Entry, pos: tuple[float, ...], yaw: float) -> dict[str, list[tuple[float, float]]]:
+def _footprint(
+    e: Entry, pos: tuple[float, ...], yaw: float
+) -> dict[str, list[tuple[float, float]]]:
     """A container's true xy outline (inner edge of its walls), from the catalog and its pose."""
     if not e.container:
         return {}
@@ -45,7 +47,10 @@ def _footprint(e: Entry, pos: tuple[float, ...], yaw: float) -> dict[str, list[t
         local = [(-hx, -hy), (hx, -hy), (hx, hy), (-hx, hy)]
     else:
         r = e.dims["radius"] - 0.005
-        local = [(r * math.cos(a), r * math.sin(a)) for a in np.linspace(0, 2 * math.pi, 24, endpoint=False)]
+        local = [
+            (r * math.cos(a), r * math.sin(a))
+            for a in np.linspace(0, 2 * math.pi, 24, endpoint=False)
+        ]
     return {"footprint": [(pos[0] + c * x - s * y, pos[1] + s * x + c * y) for x, y in local]}
 
 
@@ -59,14 +64,18 @@ class World:
         self.gui = use_gui
         p.setGravity(0, 0, -9.81, physicsClientId=self.cid)
         p.setTimeStep(cfg.sim.time_step_s, physicsClientId=self.cid)
-        p.setPhysicsEngineParameter(numSolverIterations=cfg.sim.solver_iterations, physicsClientId=self.cid)
+        p.setPhysicsEngineParameter(
+            numSolverIterations=cfg.sim.solver_iterations, physicsClientId=self.cid
+        )
         # The table: its top is the plane z = 0, the robot stands on it at the origin.
         half = (0.7, 0.9, 0.05)
         top_col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=self.cid)
         top_vis = p.createVisualShape(
             p.GEOM_BOX, halfExtents=half, rgbaColor=(*TABLE_RGB, 1), physicsClientId=self.cid
         )
-        self.table = p.createMultiBody(0, top_col, top_vis, basePosition=(0.4, 0, -0.05), physicsClientId=self.cid)
+        self.table = p.createMultiBody(
+            0, top_col, top_vis, basePosition=(0.4, 0, -0.05), physicsClientId=self.cid
+        )
         p.changeDynamics(self.table, -1, lateralFriction=0.8, physicsClientId=self.cid)
         self.steps = 0
         self.render_s = 0.0
@@ -117,7 +126,9 @@ class World:
         """Move an object by a displacement (tests inject failures with this)."""
         body = self.bodies[name]
         pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=self.cid)
-        p.resetBasePositionAndOrientation(body, (pos[0] + dx, pos[1] + dy, pos[2] + dz), orn, physicsClientId=self.cid)
+        p.resetBasePositionAndOrientation(
+            body, (pos[0] + dx, pos[1] + dy, pos[2] + dz), orn, physicsClientId=self.cid
+        )
         self.settle()
 
     # --- sensing ---
@@ -151,8 +162,14 @@ class World:
             centre = ((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2)
             views.append(
                 ObjectView(
-                    name=name, label=e.label, category=e.category, color=e.color, position=centre,
-                    aabb_min=tuple(lo), aabb_max=tuple(hi), yaw=yaw,
+                    name=name,
+                    label=e.label,
+                    category=e.category,
+                    color=e.color,
+                    position=centre,
+                    aabb_min=tuple(lo),
+                    aabb_max=tuple(hi),
+                    yaw=yaw,
                     attributes={**e.attributes(), "origin": tuple(pos), **_footprint(e, pos, yaw)},
                 )
             )

@@ -40,8 +40,13 @@ def grasp_yaw(view: ObjectView) -> float:
 
 
 class Skills:
-    def __init__(self, arm: Arm, detector: Detector, say: Callable[[str], None] | None = None,
-                 approach_m: float = 0.12) -> None:
+    def __init__(
+        self,
+        arm: Arm,
+        detector: Detector,
+        say: Callable[[str], None] | None = None,
+        approach_m: float = 0.12,
+    ) -> None:
         self.arm = arm
         self.detector = detector
         self._say = say or (lambda text: None)
@@ -78,7 +83,9 @@ class Skills:
         except GroundingError as exc:
             return self._fail("pick", args, str(exc))
         if view.is_container:
-            return self._fail("pick", args, f"the {view.label} is a container; I only move the things in it")
+            return self._fail(
+                "pick", args, f"the {view.label} is a container; I only move the things in it"
+            )
         bottom, top = view.aabb_min[2], view.aabb_max[2]
         height = max(top - bottom, 0.01)
         grasp_z = max(bottom + height / 2, top - 0.03, 0.012)
@@ -117,7 +124,14 @@ class Skills:
 
     def close_gripper(self) -> SkillResult:
         holding = self.arm.close_gripper()
-        return self._record(SkillResult("close_gripper", (), True, "closed the gripper" + (" on something" if holding else "")))
+        return self._record(
+            SkillResult(
+                "close_gripper",
+                (),
+                True,
+                "closed the gripper" + (" on something" if holding else ""),
+            )
+        )
 
     def say(self, text: str) -> SkillResult:
         self._say(text)
@@ -147,7 +161,11 @@ class Skills:
         if stack or not view.is_container:
             x, y = view.position[0], view.position[1]
             surface = view.aabb_max[2]
-            yaw = grasp_yaw(view) if abs(_wrap(grasp_yaw(view) - self.arm.tool_pose().yaw)) < math.pi / 4 else self.arm.tool_pose().yaw
+            yaw = (
+                grasp_yaw(view)
+                if abs(_wrap(grasp_yaw(view) - self.arm.tool_pose().yaw)) < math.pi / 4
+                else self.arm.tool_pose().yaw
+            )
             relation = "on"
         else:
             x, y = free_spot(view, obs, held.view)
@@ -164,22 +182,39 @@ class Skills:
             self.arm.move_to(Pose(x, y, release_z, yaw), speed=0.2)
             self.arm.open_gripper()
             self.held = None
-            self.arm.move_to(Pose(x, y, max(release_z, view.aabb_max[2]) + self.approach_m, yaw), speed=0.3)
+            self.arm.move_to(
+                Pose(x, y, max(release_z, view.aabb_max[2]) + self.approach_m, yaw), speed=0.3
+            )
             self.arm.home()
         except ArmError as exc:
             self.arm.open_gripper()
             self.held = None
             self._safe_home()
-            return self._fail(skill, args, f"could not put the {held.view.label} {relation} the {view.label}: {exc}")
+            return self._fail(
+                skill,
+                args,
+                f"could not put the {held.view.label} {relation} the {view.label}: {exc}",
+            )
         verb = "stacked" if stack else "placed"
-        return self._record(SkillResult(skill, args, True, f"{verb} the {held.view.label} {relation} the {view.label}"))
+        return self._record(
+            SkillResult(
+                skill, args, True, f"{verb} the {held.view.label} {relation} the {view.label}"
+            )
+        )
 
     def _put_back(self, held: _Held) -> None:
         """Target not found: set the object down where it was instead of keeping it in the air."""
         v = held.view
         try:
-            self.arm.move_to(Pose(v.position[0], v.position[1], v.aabb_min[2] + held.grasp_height_m + RELEASE_GAP_M,
-                                  self.arm.tool_pose().yaw), speed=0.2)
+            self.arm.move_to(
+                Pose(
+                    v.position[0],
+                    v.position[1],
+                    v.aabb_min[2] + held.grasp_height_m + RELEASE_GAP_M,
+                    self.arm.tool_pose().yaw,
+                ),
+                speed=0.2,
+            )
         except ArmError:
             pass
         self.arm.open_gripper()
@@ -218,13 +253,19 @@ def free_spot(container: ObjectView, obs: Observation, held: ObjectView) -> tupl
     xs = [pt[0] for pt in poly]
     ys = [pt[1] for pt in poly]
     cx, cy = container.position[0], container.position[1]
-    others = [o for o in obs.objects if o.name not in (container.name, held.name) and _inside(o.position[:2], poly)]
+    others = [
+        o
+        for o in obs.objects
+        if o.name not in (container.name, held.name) and _inside(o.position[:2], poly)
+    ]
     best, best_score = (cx, cy), -1.0
     for gx in np.linspace(min(xs), max(xs), 13):
         for gy in np.linspace(min(ys), max(ys), 13):
             if not _inside((gx, gy), poly, margin=margin):
                 continue
-            clear = min((math.hypot(gx - o.position[0], gy - o.position[1]) for o in others), default=1.0)
+            clear = min(
+                (math.hypot(gx - o.position[0], gy - o.position[1]) for o in others), default=1.0
+            )
             score = min(clear, 0.2) - 0.05 * math.hypot(gx - cx, gy - cy)
             if score > best_score:
                 best, best_score = (float(gx), float(gy)), score

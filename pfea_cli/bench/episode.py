@@ -1,0 +1,150 @@
+"""One benchmark episode: a fresh scene from a seed, one agent, one instruction, all the metrics."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import traceback
+import zlib
+from typing import Any
+
+from pfea_cli.agent.loop import AgentLoop, RunResult
+from pfea_cli.agent.session import make_brain
+from pfea_cli.bench.agents import BlindRulesBrain, DirectConverterBrain
+from pfea_cli.config import Config
+from pfea_cli.messages import ObjectView, Plan
+from pfea_cli.sim import goals
+from pfea_cli.sim.rig import make_rig
+from pfea_cli.sim.tasks import Task
+
+
+def trial_seed(task_id: str, trial: int, base: int = 0) -> int:
+    """Reproducible per (task, trial): any failing trial can be replayed with `pfea run --seed`."""
+    return (zlib.crc32(f"{task_id}/{trial}".encode()) + base) % 1_000_000
+
+
+def make_agent_loop(agent: str, cfg: Config, rig: Any, brain_name: str) -> AgentLoop:
+    max_attempts = cfg.agent.max_attempts
+    use_evaluator = True
+    if agent == "pfea":
+        brain = make_brain(cfg, brain_name)
+    elif agent == "no-evaluator":
+        brain, max_attempts, use_evaluator = make_brain(cfg, brain_name), 1, False
+    elif agent == "no-planner":
+        if brain_name != "rules":
+            raise ValueError("the no-planner ablation is built for the rules brain only")
+        brain = DirectConverterBrain()
+    elif agent == "llm-clip":
+        if brain_name != "rules":
+            raise ValueError("the llm-clip baseline is built for the rules brain only")
+        brain, max_attempts, use_evaluator = BlindRulesBrain(), 1, False
+    else:
+        raise ValueError(f"unknown agent '{agent}'")
+    return AgentLoop(brain, rig.skills, rig.detector, max_attempts, use_evaluator=use_evaluator)
+
+
+def simulate_plan(state: tuple[ObjectView, ...], plan: Plan) -> tuple[ObjectView, ...]:
+    """Apply a plan's moves with perfect skills (no slips, no pushing) to a symbolic state."""
+    by_label = {v.label: v.name for v in state}
+    views = {v.name: v for v in state}
+    for step in plan.steps:
+        if step.skill not in ("pick_place", "stack_on") or len(step.args) != 2:
+            continue
+        a, b = by_label.get(step.args[0]), by_label.get(step.args[1])
+        if a is None or b is None or a == b:
+            continue
+        obj, base = views[a], views[b]
+        h = obj.aabb_max[2] - obj.aabb_min[2]
+        bx, by = base.position[0], base.position[1]
+        dx, dy = (obj.aabb_max[0] - obj.aabb_min[0]) / 2, (obj.aabb_max[1] - obj.aabb_min[1]) / 2
+        z0 = base.aabb_min[2] + 0.008 if base.is_container else base.aabb_max[2]
+        views[a] = dataclasses.replace(
+            obj,
+            position=(bx, by, z0 + h / 2),
+            aabb_min=(bx - dx, by - dy, z0),
+            aabb_max=(bx + dx, by + dy, z0 + h),
+        )
+    return tuple(views.values())
+
+
+def partial_credit(
+    result: RunResult, task: Task, initial: tuple[ObjectView, ...], success: bool
+) -> float:
+    """The paper's ablation score: 1 when the task is done; 0.25 when a corresponding action was
+    executed — at least one pick_place/stack_on of an object the goal is about, completed without
+    error; 0 otherwise."""
+    if success:
+        return 1.0
+    goal_objects: set[str] = set()
+    for clause in task.goal:
+        if clause["pred"] in ("in", "on", "stack", "spread"):
+            goal_objects |= {
+                v.name
+                for v in goals.select(
+                    initial, clause.get("objects", "all"), clause.get("except", [])
+                )
+            }
+    labels = {v.label: v.name for v in initial}
+    for attempt in result.attempts:
+        for r in attempt.results:
+            if (
+                r.ok
+                and r.skill in ("pick_place", "stack_on")
+                and labels.get(str(r.args[0])) in goal_objects
+            ):
+                return 0.25
+    return 0.0
+
+
+def run_episode(
+    cfg: Config, task: Task, trial: int, agent: str, brain: str = "rules", base_seed: int = 0
+) -> dict[str, Any]:
+    seed = trial_seed(task.id, trial, base_seed)
+    record: dict[str, Any] = {
+        "task": task.id,
+        "trial": trial,
+        "agent": agent,
+        "seed": seed,
+        "scene": task.scene,
+        "prompted": task.prompted,
+        "success": False,
+        "score": 0.0,
+        "planning_success": False,
+        "attempts": 0,
+        "error": "",
+        "wall_s": 0.0,
+        "stages_ms": {},
+    }
+    t0 = time.perf_counter()
+    try:
+        with make_rig(cfg, task.scene, seed, replace=task.replace) as rig:
+            initial = rig.world.true_views()
+            loop = make_agent_loop(agent, cfg, rig, brain)
+            result = loop.run(task.instruction)
+            problems = rig.goal_problems(task.goal)
+            success = not problems
+            first_plan = result.attempts[0].plan if result.attempts else None
+            planned = False
+            if first_plan is not None and first_plan.steps:
+                try:
+                    planned = goals.holds(simulate_plan(initial, first_plan), task.goal)
+                except goals.GoalError:
+                    planned = False
+            record.update(
+                success=success,
+                score=partial_credit(result, task, initial, success),
+                planning_success=planned,
+                attempts=len(result.attempts),
+                message=result.message,
+                problems=problems,
+                stages_ms={k: round(v, 1) for k, v in result.timings_ms.items()},
+                renders=rig.world.renders,
+                render_s=round(rig.world.render_s, 3),
+                physics_steps=rig.world.steps,
+                assists=rig.world.arm.gripper.assists,
+            )
+    except Exception as exc:  # a crash is a failed trial with its error, never the end of the run
+        record["error"] = f"{type(exc).__name__}: {exc}"
+        record["traceback"] = traceback.format_exc(limit=5)
+    record["wall_s"] = round(time.perf_counter() - t0, 3)
+    return record

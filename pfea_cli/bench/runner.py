@@ -1,0 +1,77 @@
+"""Trials x tasks x agents, in parallel worker processes (each with its own PyBullet clients)."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Any
+
+from pfea_cli.bench.episode import run_episode
+from pfea_cli.config import Config
+from pfea_cli.sim.tasks import Task
+
+
+@dataclass(frozen=True)
+class Job:
+    task: Task
+    trial: int
+    agent: str
+    brain: str
+    base_seed: int
+
+
+def _work(args: tuple[Config, Job]) -> dict[str, Any]:
+    cfg, job = args
+    try:
+        return run_episode(cfg, job.task, job.trial, job.agent, job.brain, job.base_seed)
+    except BaseException as exc:  # noqa: BLE001 - the run must go on; the trial is recorded as failed
+        return {
+            "task": job.task.id,
+            "trial": job.trial,
+            "agent": job.agent,
+            "success": False,
+            "score": 0.0,
+            "planning_success": False,
+            "attempts": 0,
+            "error": f"{type(exc).__name__}: {exc}",
+            "wall_s": 0.0,
+            "stages_ms": {},
+            "scene": job.task.scene,
+            "prompted": job.task.prompted,
+            "seed": -1,
+        }
+
+
+def jobs_for(
+    tasks: Iterable[Task], trials: int, agents: Iterable[str], brain: str, base_seed: int
+) -> list[Job]:
+    return [Job(t, k, a, brain, base_seed) for a in agents for t in tasks for k in range(trials)]
+
+
+def run_jobs(
+    cfg: Config,
+    jobs: list[Job],
+    workers: int = 0,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+) -> tuple[list[dict[str, Any]], float]:
+    """Run every job; return the records (in job order) and the wall time in seconds."""
+    workers = workers or os.cpu_count() or 1
+    t0 = time.perf_counter()
+    records: list[dict[str, Any]] = []
+    if workers == 1:
+        for job in jobs:
+            rec = _work((cfg, job))
+            records.append(rec)
+            if progress:
+                progress(rec)
+    else:
+        # spawn: PyBullet clients must not be inherited across fork.
+        with mp.get_context("spawn").Pool(workers, maxtasksperchild=20) as pool:
+            for rec in pool.imap(_work, [(cfg, j) for j in jobs]):
+                records.append(rec)
+                if progress:
+                    progress(rec)
+    return records, time.perf_counter() - t0
