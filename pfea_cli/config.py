@@ -63,7 +63,7 @@ class ArmSettings:
     workspace_max: tuple[float, float, float] = (0.85, 0.45, 0.6)
     clip_to_workspace: bool = False
     """True: clip targets into the workspace; False: refuse them with an error."""
-    max_speed: float = 0.5
+    max_speed: float = 0.8
     """Tool linear speed limit, m/s."""
     max_joint_speed: float = 3.0
     """Joint speed limit, rad/s."""

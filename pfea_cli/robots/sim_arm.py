@@ -12,6 +12,7 @@ import logging
 import math
 import threading
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pybullet as p
@@ -44,6 +45,7 @@ class _Kinematics:
     """A private PyBullet client holding a copy of the robot, for IK without disturbing physics."""
 
     def __init__(self, urdf: str) -> None:
+        self.lock = threading.Lock()
         self.cid = p.connect(p.DIRECT)
         self.body = p.loadURDF(urdf, useFixedBase=True, physicsClientId=self.cid)
         names = {
@@ -102,6 +104,19 @@ class _Kinematics:
         p.disconnect(self.cid)
 
 
+_KIN: dict[str, _Kinematics] = {}
+_KIN_LOCK = threading.Lock()
+
+
+def _kinematics(urdf: str) -> _Kinematics:
+    """One IK client per process: loading the robot costs ~0.2 s, and solve() sets every joint it
+    reads, so worlds built one after another (benchmarks, tests) can share it."""
+    with _KIN_LOCK:
+        if urdf not in _KIN:
+            _KIN[urdf] = _Kinematics(urdf)
+        return _KIN[urdf]
+
+
 class SimArm:
     def __init__(
         self,
@@ -132,7 +147,7 @@ class SimArm:
         }
         self.joints = [self._names[n] for n in ARM_JOINTS]
         self.tcp_link = self._links["tcp"]
-        self.kin = _Kinematics(urdf)
+        self.kin = _kinematics(urdf)
         self.gripper = Robotiq2F85(cid, self.body, self._names, self._links, sim, step)
         self._stop = threading.Event()
         self.motion_steps = 0
@@ -147,7 +162,7 @@ class SimArm:
         """The simulated arm is connected from construction."""
 
     def disconnect(self) -> None:
-        self.kin.close()
+        """The kinematic copy is shared by every arm of the process (see _kinematics)."""
 
     def q(self) -> np.ndarray:
         return np.array(

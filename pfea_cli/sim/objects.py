@@ -13,7 +13,9 @@ import pybullet as p
 
 from pfea_cli.sim.catalog import Entry
 
-MASS_KG = {"bowl": 0.6, "tray": 1.5, "plate": 0.8}
+# Containers are fixtures (mass 0 = static): nothing in the tasks moves them, and a static body's
+# resting contacts with the table cost nothing per step (dynamic ones made stepping ~5x slower).
+MASS_KG = {"bowl": 0.0, "tray": 0.0, "plate": 0.0}
 DEFAULT_MASS_KG = 0.08
 
 

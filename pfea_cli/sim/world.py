@@ -78,6 +78,7 @@ class World:
         )
         p.changeDynamics(self.table, -1, lateralFriction=0.8, physicsClientId=self.cid)
         self.steps = 0
+        self._frame: tuple[int, Frame] | None = None
         self.render_s = 0.0
         self.renders = 0
         self.arm = SimArm(self.cid, cfg.arm, cfg.sim, self.step)
@@ -134,6 +135,9 @@ class World:
     # --- sensing ---
 
     def render(self) -> Frame:
+        """An RGB-D + segmentation frame; the last one again when nothing has moved since."""
+        if self._frame is not None and self._frame[0] == self.steps:
+            return self._frame[1]
         t = time.perf_counter()
         intr = self.camera.intrinsics
         _, _, rgba, zbuf, seg = p.getCameraImage(
@@ -149,7 +153,9 @@ class World:
         segm = np.asarray(seg, dtype=np.int32).reshape(intr.height, intr.width)
         self.render_s += time.perf_counter() - t
         self.renders += 1
-        return Frame(rgb=rgb, depth=depth, seg=segm)
+        frame = Frame(rgb=rgb, depth=depth, seg=segm)
+        self._frame = (self.steps, frame)
+        return frame
 
     def true_views(self) -> tuple[ObjectView, ...]:
         """Every object's true pose and bounding box (the goal checker's ground truth)."""

@@ -144,20 +144,14 @@ class Skills:
         if self.held is None:
             return self._fail(skill, args, "I am not holding anything to put down")
         held = self.held
-        obs = self._look()
+        # The view from just before the grasp (arm at home) still shows everything but the held
+        # object where it is, and the raised arm cannot hide the target in it.
+        obs = self.pick_obs or self._look()
         try:
             view = ground(target, obs, exclude=(held.view.name,))
         except GroundingError as exc:
-            # The raised arm can hide the target from a fixed camera: fall back to the view
-            # taken before the grasp, when the arm was home.
-            try:
-                if self.pick_obs is None or exc.candidates:
-                    raise
-                obs = self.pick_obs
-                view = ground(target, obs, exclude=(held.view.name,))
-            except GroundingError as exc2:
-                self._put_back(held)
-                return self._fail(skill, args, str(exc2))
+            self._put_back(held)
+            return self._fail(skill, args, str(exc))
         if stack or not view.is_container:
             x, y = view.position[0], view.position[1]
             surface = view.aabb_max[2]
