@@ -171,6 +171,9 @@ class AgentSettings:
     """Include worked examples in the LLM prompts."""
     fallback: str = "rules"
     """Brain to use when the LLM is unreachable; empty for none."""
+    near_miss_max_ratio: float = 0.34
+    """An unknown word within this edit distance (as a share of its length) of exactly one visible
+    object's name, or sounding like it, is read as that object; 0 turns near-miss hearing off."""
 
 
 @dataclass(frozen=True)

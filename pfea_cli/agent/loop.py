@@ -12,6 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+from pfea_cli.agent import near_miss
 from pfea_cli.agent.brain import Brain, BrainError
 from pfea_cli.messages import Observation, Plan, Program, SkillResult, Verdict
 from pfea_cli.perception.detect import Detector
@@ -38,6 +39,8 @@ class RunResult:
     message: str = ""
     brain: str = ""
     timings_ms: dict[str, float] = field(default_factory=dict)
+    heard_as: str = ""
+    """The instruction after near-miss correction, when a word was corrected."""
 
     @property
     def moved(self) -> bool:
@@ -46,6 +49,7 @@ class RunResult:
     def to_json(self) -> dict[str, Any]:
         return {
             "instruction": self.instruction,
+            "heard_as": self.heard_as,
             "brain": self.brain,
             "success": self.success,
             "message": self.message,
@@ -82,6 +86,7 @@ class AgentLoop:
         report: Report | None = None,
         fallback: Brain | None = None,
         use_evaluator: bool = True,
+        near_miss_max_ratio: float = 0.0,
     ) -> None:
         self.brain = brain
         self.skills = skills
@@ -90,6 +95,7 @@ class AgentLoop:
         self.report = report or (lambda line: None)
         self.fallback = fallback
         self.use_evaluator = use_evaluator
+        self.near_miss_max_ratio = near_miss_max_ratio
         self.stopped = False
 
     def _timed(self, result: RunResult, stage: str, fn: Callable[[], Any]) -> Any:
@@ -123,6 +129,11 @@ class AgentLoop:
         feedback = ""
         for attempt_no in range(1, self.max_attempts + 1):
             obs: Observation = self._timed(result, "observe", self.detector.observe)
+            if attempt_no == 1 and self.near_miss_max_ratio > 0:
+                instruction, fixes = near_miss.correct(instruction, obs, self.near_miss_max_ratio)
+                for fix in fixes:
+                    self.report(fix.note[:1].upper() + fix.note[1:] + ".")
+                result.heard_as = instruction if fixes else ""
             try:
                 plan: Plan = self._think(
                     result, "plan", lambda b: b.plan(instruction, obs, feedback)

@@ -66,6 +66,7 @@ class AgentSession:
             cfg.agent.max_attempts,
             report=lambda line: self._report(line),
             fallback=fallback,
+            near_miss_max_ratio=cfg.agent.near_miss_max_ratio,
         )
 
     def run(self, instruction: str) -> RunResult:
