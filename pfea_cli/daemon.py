@@ -367,6 +367,7 @@ class Daemon:
         if not self._shutdown.is_set():
             log.info("shutting down")
             self._shutdown.set()
+            self.speech.interrupt()  # replies still queued are not worth waiting for
             self.source.close()
 
     def _finish(self) -> None:

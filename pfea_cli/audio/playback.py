@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 import wave
 from pathlib import Path
 from typing import Any, Protocol
@@ -69,42 +70,86 @@ class WavSink:
 
 
 class SpeakerSink:
-    """The default (or named) output device. Blocks while playing; interrupt() stops it."""
+    """The default (or named) output device, through one stream kept open for the session.
 
-    def __init__(self, device: str = "") -> None:
+    A callback stream that plays silence when there is nothing to say: opening and closing a
+    stream per sentence costs seconds through PulseAudio's ALSA plugin, and blocking writes
+    underrun whenever the simulator takes the CPU. play() blocks until the sentence has been
+    played; interrupt() cuts it short.
+    """
+
+    def __init__(self, device: str = "", rate: int = 22050) -> None:
         self.device = device
+        self.rate = rate
+        """Stream rate; speech at other rates is resampled (Piper and espeak-ng speak 22050)."""
+        self._buf = np.zeros(0, dtype=np.float32)
+        self._lock = threading.Lock()
+        self._drained = threading.Event()
         self._stop = threading.Event()
+        self._stream: Any = None
 
-    def play(self, audio: AudioChunk) -> None:
+    def _callback(self, outdata: np.ndarray, frames: int, _time: Any, _status: Any) -> None:
+        with self._lock:
+            n = min(frames, len(self._buf))
+            outdata[:n, 0] = self._buf[:n]
+            outdata[n:, 0] = 0.0
+            self._buf = self._buf[n:]
+            if not len(self._buf):
+                self._drained.set()
+
+    def _open(self) -> None:
         sd = _sounddevice()
-        self._stop.clear()
-        # 0.1 s writes into a high-latency stream: a busy machine (the simulator shares the
-        # cores) must not starve the device between writes; check for interrupts in between.
-        blocksize = max(1, audio.rate // 10)
         try:
-            with sd.OutputStream(
-                samplerate=audio.rate,
+            self._stream = sd.OutputStream(
+                samplerate=self.rate,
                 channels=1,
                 dtype="float32",
-                device=_device_arg(self.device),
                 latency="high",
-            ) as stream:
-                data = np.asarray(audio.samples, dtype=np.float32).reshape(-1, 1)
-                for i in range(0, len(data), blocksize):
-                    if self._stop.is_set():
-                        break
-                    stream.write(data[i : i + blocksize])
+                device=_device_arg(self.device),
+                callback=self._callback,
+            )
+            self._stream.start()
         except (sd.PortAudioError, ValueError) as exc:
+            self._stream = None
             raise AudioError(
                 f"cannot play on output device {self.device or '(default)'!r}: "
                 f"{exc}; list devices with `pfea devices`"
             ) from None
 
+    def play(self, audio: AudioChunk) -> None:
+        if self._stream is None:
+            self._open()
+        samples = resample(audio.samples, audio.rate, self.rate)
+        self._stop.clear()
+        with self._lock:
+            self._buf = np.concatenate([self._buf, samples])
+            self._drained.clear()
+        limit = time.monotonic() + audio.seconds + 10.0
+        while not self._drained.wait(0.05):
+            if self._stop.is_set() or time.monotonic() > limit:
+                if not self._stop.is_set():
+                    log.warning("output device stalled; dropping the rest of the sentence")
+                with self._lock:
+                    self._buf = self._buf[:0]
+                return
+        # what left the buffer is still in the device's queue for this long
+        self._stop.wait(float(self._stream.latency))
+
     def interrupt(self) -> None:
         self._stop.set()
+        with self._lock:
+            self._buf = self._buf[:0]
+            self._drained.set()
 
     def close(self) -> None:
         self.interrupt()
+        if self._stream is not None:
+            try:
+                self._stream.stop()
+                self._stream.close()
+            except Exception as exc:  # never mask why we are shutting down
+                log.warning("closing the output stream: %s", exc)
+            self._stream = None
 
 
 def default_sink(
