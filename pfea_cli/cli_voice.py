@@ -88,7 +88,11 @@ def register(app: typer.Typer) -> None:
             if out:
                 write_wav(out, audio.samples, audio.rate)
             else:
-                SpeakerSink(cfg.audio.output_device).play(audio)
+                sink = SpeakerSink(cfg.audio.output_device)
+                try:
+                    sink.play(audio)
+                finally:
+                    sink.close()
         where = f" -> {out}" if out else ""
         console.print(
             f"{speaker.name}: {audio.seconds:.2f} s of speech in {took:.2f} s "
