@@ -106,10 +106,6 @@ def test_wrong_types_are_errors(tmp_path: Path, text: str, where: str) -> None:
         config_mod.load(write(tmp_path, text))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="config._coerce returns a non-number unchanged for float fields (bug in config.py)",
-)
 @pytest.mark.parametrize("value", ['"fast"', "true"])
 def test_float_fields_reject_non_numbers(tmp_path: Path, value: str) -> None:
     with pytest.raises(ConfigError, match=r"arm\.max_speed"):

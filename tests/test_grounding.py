@@ -105,11 +105,6 @@ def test_empty_phrase() -> None:
     assert normalise("  The  Red_Block. ") == "red block"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="grounding.ground takes a lone colour word for 'the <colour> one': 'the orange' "
-    "grounds to the (orange) bag of chips when no orange fruit is in view",
-)
 def test_a_fruit_named_like_a_colour_is_not_grounded_to_that_colour(obs: Observation) -> None:
     with pytest.raises(GroundingError, match="I don't see an orange"):
         ground("the orange", obs)

@@ -75,11 +75,6 @@ def test_unreachable_target_inside_the_workspace_is_an_arm_error(wide_world: Wor
     wide_world.arm.home()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="SimArm.move_to solves IK per 3 cm waypoint while moving, so it drives towards an "
-    "unreachable target until a waypoint fails (bug in robots/sim_arm.py)",
-)
 def test_unreachable_target_is_refused_before_moving(wide_world: World) -> None:
     wide_world.arm.home()
     q0 = wide_world.arm.q()

@@ -51,6 +51,9 @@ def ground(phrase: str, obs: Observation, exclude: tuple[str, ...] = ()) -> Obje
         exact = by_label or exact
     if len(exact) == 1:
         return exact[0]
+    if not exact and any(o.color == want for o in objs) and _names_an_object(want):
+        # 'the orange' names the fruit even when an orange-coloured bag of chips is in view.
+        raise GroundingError(f"I don't see {_a(want)} {want}")
     if not exact:
         # 'the plate' / 'the red one' / 'the bowl': a category word, maybe with a colour.
         words = want.split()
@@ -76,6 +79,18 @@ def ground(phrase: str, obs: Observation, exclude: tuple[str, ...] = ()) -> Obje
         f"which {want}: {', '.join('the ' + lab for lab in labels[:-1])} or the {labels[-1]}?",
         tuple(o.name for o in exact),
     )
+
+
+def _names_an_object(phrase: str) -> bool:
+    """The phrase is some catalog object's own name (not a category word or a colour)."""
+    for entry in catalog().values():
+        if phrase in {
+            normalise(entry.label),
+            normalise(entry.name),
+            *(normalise(a) for a in entry.aliases),
+        }:
+            return True
+    return False
 
 
 def _a(word: str) -> str:

@@ -75,7 +75,12 @@ class _Kinematics:
         )
         return np.array(state[4])
 
-    def solve(
+    def solve(self, *args: Any, **kwargs: Any) -> tuple[np.ndarray, float]:
+        """Joint angles reaching (pos, orn) from q0 within tol; also returns the error (m)."""
+        with self.lock:  # one kinematic copy is shared by every arm of the process
+            return self._solve(*args, **kwargs)
+
+    def _solve(
         self, q0: np.ndarray, pos: np.ndarray, orn: tuple[float, ...], tol: float
     ) -> tuple[np.ndarray, float]:
         q = np.array(q0, dtype=float)
@@ -195,6 +200,15 @@ class SimArm:
         if self._stop.is_set():
             raise ArmError("motion stopped by request")
         start = self.tool_pose()
+        # Refuse an unreachable target before the arm moves at all.
+        _, err = self.kin.solve(
+            self.q(), np.array(pose.xyz), down_orientation(pose.yaw), self.settings.ik_tolerance_m
+        )
+        if err > 0.005:
+            raise ArmError(
+                f"({pose.x:.2f}, {pose.y:.2f}, {pose.z:.2f}) m is out of the arm's reach "
+                f"(IK error {err * 1000:.0f} mm)"
+            )
         dist = start.distance(pose)
         # Cartesian waypoints every 3 cm keep descents and lifts close to straight lines.
         n_way = max(1, int(math.ceil(dist / 0.03)))
