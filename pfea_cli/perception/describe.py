@@ -41,6 +41,17 @@ _HUES = ((7, "red"), (22, "orange"), (35, "yellow"), (80, "green"), (100, "cyan"
          (150, "purple"), (181, "red"))
 
 
+def hue_classes(rgb: np.ndarray) -> np.ndarray:
+    """H x W uint8 colour family per pixel: 0 achromatic, 1 red/pink, 2 orange/brown/tan,
+    3 yellow, 4 green, 5 cyan, 6 blue, 7 purple (shading changes none of them)."""
+    hsv = cv2.cvtColor(np.ascontiguousarray(rgb, dtype=np.uint8), cv2.COLOR_RGB2HSV)
+    h, s, v = hsv[..., 0], hsv[..., 1], hsv[..., 2]
+    out = np.digitize(h, [7, 22, 35, 80, 100, 125, 150]).astype(np.uint8) + 1
+    out[out == 8] = 1  # hue wraps: >= 150 is red/pink again
+    out[(s <= 60) | (v <= 40)] = 0
+    return out
+
+
 def color_name(rgb_pixels: np.ndarray) -> str:
     """One of the catalog's colour words for N x 3 uint8 RGB pixels of one object."""
     if len(rgb_pixels) == 0:
@@ -154,9 +165,9 @@ class Description:
 
 
 def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description:
-    color = color_name(rgb[seg.vs, seg.us])
     top_h = float(np.percentile(seg.heights, 99))
     top_sel = seg.heights > top_h - TOP_BAND_M
+    colour_px = rgb[seg.vs, seg.us]
     xy_all = seg.pts[:, :2]
     _, hull_all = _outline(xy_all)
     yaw_all, (long_m, short_m) = _rect_yaw(hull_all)
@@ -164,6 +175,7 @@ def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description
     attrs: dict[str, Any] = {"pixels": seg.size, "height_m": round(top_h - seg.floor_m, 3)}
     hollow = float(np.median(seg.heights)) < 0.5 * top_h
     if long_m >= CONTAINER_MIN_M and (top_h <= PLATE_MAX_M or hollow):
+        color = color_name(colour_px)
         corners = count_corners(hull_all)
         category = "plate" if top_h <= PLATE_MAX_M else "box" if corners == 4 else "bowl"
         rect = cv2.minAreaRect(hull_all.astype(np.float32))
@@ -174,6 +186,9 @@ def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description
         label, name_base = f"{color} {category}", f"{color}_{category}"
     else:
         shape = top_shape(xy_all[top_sel], xy_all)
+        # The top face says what a thing is: on a stack it is the upper block's colour.
+        top_px = colour_px[top_sel]
+        color = color_name(top_px if len(top_px) >= 20 else colour_px)
         cx, cy = shape.centre
         yaw = shape.yaw if shape.corners else _pca_yaw(xy_all[top_sel])
         attrs["container"] = False
@@ -192,6 +207,7 @@ def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description
             category = "object"
             attrs.update(shape="round" if not shape.flat_top else "irregular", corners=0)
             label, name_base = f"{color} object", f"{color}_object"
+    attrs["name_base"] = name_base
     attrs["size_m"] = round(long_m, 3)
     attrs["extent_m"] = (round(long_m, 3), round(short_m, 3))
     bottom = plane.z_at(cx, cy) + seg.floor_m

@@ -8,7 +8,9 @@ corners of its top face, container or not. No identity oracle: names are generat
 
 from __future__ import annotations
 
+import dataclasses
 import logging
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -19,13 +21,22 @@ import numpy as np
 from pfea_cli.config import PerceptionSettings
 from pfea_cli.messages import ObjectView, Observation
 from pfea_cli.perception.camera import CameraModel
-from pfea_cli.perception.describe import describe_segment
+from pfea_cli.perception.describe import describe_segment, hue_classes
 
 log = logging.getLogger(__name__)
 
 FLOATING_M = 0.06
 """A segment whose lowest points are this high above the table is held by the arm, not on it."""
 _CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+TRACK_M = 0.01
+"""A view of the same colour centred within this of one of the last observation's boxes (xy),
+with its top as high (within this), is the same object."""
+SPLIT_FRACTION = 0.05
+MIN_PART_M = 0.015
+"""A segment (or colour region) smaller than this across is a sliver, not an object."""
+"""A colour covering at least this fraction of a segment may be an object of its own."""
+GROW_PX = 6
+"""Pixels an object found inside a container grows over the container's non-floor pixels."""
 CONTENT_STEP_M = 0.012
 """Inside a container, what rises this far above its floor is an object in it (or a wall)."""
 
@@ -149,6 +160,7 @@ def segment_frame(
     cut = above & ~_far_side_of_jumps(np.where(valid, depth, np.nan), s.depth_jump_m)
     cut = cv2.morphologyEx(cut.astype(np.uint8), cv2.MORPH_OPEN, _CROSS) & above.astype(np.uint8)
     n, comp = cv2.connectedComponents(cut, connectivity=4)
+    hues = hue_classes(rgb)
     segments: list[Segment] = []
     flat = comp.ravel()
     order = np.argsort(flat, kind="stable")
@@ -161,7 +173,9 @@ def segment_frame(
         seg = Segment(vs, us, world[vs, us], height[vs, us])
         if _is_robot(seg, s):
             continue
-        segments.extend(_split_contents(seg, s))
+        for part in _split_contents(seg, s):
+            segments.extend(p for p in _split_colours(part, hues, s)
+                            if np.ptp(p.pts[:, :2], axis=0).max() >= MIN_PART_M)
     labels = np.zeros((h, w), dtype=np.int32)
     for i, seg in enumerate(segments):
         labels[seg.vs, seg.us] = i + 1
@@ -205,7 +219,8 @@ def _split_contents(seg: Segment, s: PerceptionSettings) -> list[Segment]:
         return [seg]
     floor = float(np.percentile(seg.heights, 15))
     top = float(np.percentile(seg.heights, 99))
-    if top - floor < 2.5 * CONTENT_STEP_M:
+    hollow = float(np.median(seg.heights)) < 0.5 * top
+    if not hollow or top - floor < 1.5 * CONTENT_STEP_M:
         return [seg]
     v0, u0 = seg.vs.min(), seg.us.min()
     shape = (seg.vs.max() - v0 + 3, seg.us.max() - u0 + 3)
@@ -218,14 +233,20 @@ def _split_contents(seg: Segment, s: PerceptionSettings) -> list[Segment]:
     # The outer outline only: the seams cut around an object inside are holes, not outline.
     contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     outline = cv2.drawContours(np.zeros_like(mask), contours, -1, 1, thickness=2)
-    local = comp[seg.vs - v0 + 1, seg.us - u0 + 1]
+    # Below the cut an object's sides go on down to the floor: grow each blob a few pixels
+    # over what is not floor.
+    above_floor = np.zeros(shape, np.uint8)
+    lifted = seg.heights > floor + s.min_height_m
+    above_floor[seg.vs[lifted] - v0 + 1, seg.us[lifted] - u0 + 1] = 1
     out: list[Segment] = []
     keep = np.ones(seg.size, dtype=bool)
     for k in range(1, n):
-        blob = comp == k
-        if (blob & (outline > 0)).any():
+        blob = (comp == k).astype(np.uint8)
+        if (blob & outline).any():
             continue  # a wall: it reaches the container's outline
-        sel = local == k
+        for _ in range(GROW_PX):
+            blob = cv2.dilate(blob, _CROSS) & above_floor & (raised == 0) | blob
+        sel = (blob[seg.vs - v0 + 1, seg.us - u0 + 1] > 0) & keep
         if sel.sum() < s.min_pixels:
             continue
         keep &= ~sel
@@ -236,21 +257,95 @@ def _split_contents(seg: Segment, s: PerceptionSettings) -> list[Segment]:
     return [container, *out]
 
 
-def views_from(seg: Segmentation, rgb: np.ndarray) -> list[ObjectView]:
-    """Describe every segment and give each a unique, groundable name."""
-    described = [describe_segment(sg, rgb, seg.plane) for sg in seg.segments]
-    bases = [d.name_base for d in described]
-    counts: dict[str, int] = {}
-    views = []
-    for d, base in zip(described, bases, strict=True):
-        # A name shared by several segments gets a number on every one of them, so that no
-        # single one of them answers to the bare phrase ('square block') by accident.
-        if bases.count(base) > 1:
-            counts[base] = counts.get(base, 0) + 1
-            name = f"{base}_{counts[base]}"
-        else:
-            name = base
-        views.append(d.view(name))
+def _split_colours(seg: Segment, hues: np.ndarray, s: PerceptionSettings) -> list[Segment]:
+    """Stacked or touching things of different colours meet without a depth jump: split a
+    segment into its large single-colour regions. (A multi-coloured object splits too.)"""
+    if seg.size < 2 * s.min_pixels:
+        return [seg]
+    cls = hues[seg.vs, seg.us]
+    counts = np.bincount(cls, minlength=8)
+    big = [c for c in range(8) if counts[c] >= max(SPLIT_FRACTION * seg.size, 2 * s.min_pixels)]
+    if len(big) < 2 or seg.heights.max() > 0.2 or np.ptp(seg.pts[:, :2], axis=0).max() > 0.09:
+        return [seg]
+    v0, u0 = seg.vs.min(), seg.us.min()
+    shape = (seg.vs.max() - v0 + 1, seg.us.max() - u0 + 1)
+    out = []
+    for c in big:
+        sel = cls == c
+        mask = np.zeros(shape, np.uint8)
+        mask[seg.vs[sel] - v0, seg.us[sel] - u0] = 1
+        n, comp = cv2.connectedComponents(mask, connectivity=4)
+        local = comp[seg.vs - v0, seg.us - u0]
+        for k in range(1, n):
+            part = sel & (local == k)
+            if part.sum() < s.min_pixels or np.ptp(seg.pts[part, :2], axis=0).max() < MIN_PART_M:
+                continue  # a sliver (anti-aliased edges, a shadowed seam): not a thing
+            h = seg.heights[part]
+            # What does not reach down to the table rests on what is under it.
+            low = float(np.percentile(h, 2))
+            floor = low if low > seg.floor_m + CONTENT_STEP_M else seg.floor_m
+            out.append(Segment(seg.vs[part], seg.us[part], seg.pts[part], h, floor_m=floor))
+    return out or [seg]
+
+
+def views_from(seg: Segmentation, rgb: np.ndarray,
+               previous: tuple[ObjectView, ...] = ()) -> list[ObjectView]:
+    """Describe every segment (in segment order) and give each a unique, groundable name;
+    what stays where it was keeps the name (and, when now partly hidden, the shape) it had."""
+    views = [describe_segment(sg, rgb, seg.plane).view("") for sg in seg.segments]
+    views = [_inherit(v, previous) for v in views]
+    return _unique_names(views)
+
+
+def _inherit(view: ObjectView, previous: tuple[ObjectView, ...]) -> ObjectView:
+    x, y = view.position[:2]
+    same = [p for p in previous if p.color == view.color
+            and p.aabb_min[0] - TRACK_M <= x <= p.aabb_max[0] + TRACK_M
+            and p.aabb_min[1] - TRACK_M <= y <= p.aabb_max[1] + TRACK_M
+            and abs(p.aabb_max[2] - view.aabb_max[2]) < TRACK_M]
+    if not same:
+        return dataclasses.replace(view, name=_base_name(view))
+    p = min(same, key=lambda o: math.dist(o.position[:2], view.position[:2]))
+    if view.category == "object" and p.category == "block":
+        # A block under another shows only its sides now: it is still the block it was, where
+        # it was (the centroid of what is left in view is off-centre).
+        kept = {k: p.attributes[k] for k in ("sides", "corners", "shape", "aliases")
+                if k in p.attributes}
+        return dataclasses.replace(
+            view, name=p.name, label=p.label, category=p.category, yaw=p.yaw,
+            position=(p.position[0], p.position[1], view.position[2]),
+            aabb_min=(p.aabb_min[0], p.aabb_min[1], view.aabb_min[2]),
+            aabb_max=(p.aabb_max[0], p.aabb_max[1], view.aabb_max[2]),
+            attributes={**view.attributes, **kept},
+        )
+    if p.label == view.label:
+        return dataclasses.replace(view, name=p.name)
+    return dataclasses.replace(view, name=_base_name(view))
+
+
+def _base_name(view: ObjectView) -> str:
+    return str(view.attributes.get("name_base") or view.label.replace(" ", "_"))
+
+
+def _unique_names(views: list[ObjectView]) -> list[ObjectView]:
+    """Shared names get the colour in front, then a number: no one of several answers to the
+    bare phrase ('square block') by accident."""
+    for attempt in ("colour", "number"):
+        names = [v.name for v in views]
+        dup = {n for n in names if names.count(n) > 1}
+        if not dup:
+            break
+        counts: dict[str, int] = {}
+        out = []
+        for v in views:
+            name = v.name
+            if name in dup and attempt == "colour" and not name.startswith(v.color):
+                name = f"{v.color}_{name}"
+            elif name in dup and attempt == "number":
+                counts[name] = counts.get(name, 0) + 1
+                name = f"{name}_{counts[name]}"
+            out.append(dataclasses.replace(v, name=name))
+        views = out
     return views
 
 
@@ -266,6 +361,7 @@ class TabletopSegmenter:
         self.camera = camera
         self.settings = settings
         self.last: Segmentation | None = None
+        self._previous: tuple[ObjectView, ...] = ()
         self.seconds = 0.0
         """Time spent in segmentation + description, summed over observe() calls."""
 
@@ -277,7 +373,8 @@ class TabletopSegmenter:
     def observe_frame(self, rgb: np.ndarray, depth: np.ndarray) -> Observation:
         t = time.perf_counter()
         self.last = segment_frame(rgb, depth, self.camera, self.settings)
-        views = views_from(self.last, rgb)
+        views = views_from(self.last, rgb, self._previous)
+        self._previous = tuple(views)
         self.seconds += time.perf_counter() - t
         log.debug("tabletop-seg: %s", ", ".join(v.name for v in views))
         return Observation(objects=tuple(views), rgb=rgb, depth=depth)
