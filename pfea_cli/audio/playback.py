@@ -104,7 +104,10 @@ class SpeakerSink:
                 samplerate=self.rate,
                 channels=1,
                 dtype="float32",
-                latency="high",
+                # ~0.1 s callbacks into a 0.4 s device queue: small callbacks (PortAudio's
+                # default, ~9 ms) starve while the simulator holds the CPU
+                blocksize=2048,
+                latency=0.4,
                 device=_device_arg(self.device),
                 callback=self._callback,
             )
