@@ -16,7 +16,9 @@ def register(app: typer.Typer) -> None:
     @app.command()
     def bench(
         suite: str = typer.Option(
-            "paper", "--suite", help="paper (the 20 tasks of Table sim_data)"
+            "paper",
+            "--suite",
+            help="paper (the 20 tasks of Table sim_data) | real (the 4 of Table real_data)",
         ),
         tasks_file: str = typer.Option("", "--tasks", help="a task TOML file instead of a suite"),
         trials: int = typer.Option(0, "--trials", help="trials per task (default: [bench] trials)"),
@@ -47,7 +49,7 @@ def register(app: typer.Typer) -> None:
         from pfea_cli.bench import report
         from pfea_cli.bench.agents import AGENTS
         from pfea_cli.bench.runner import jobs_for, run_jobs
-        from pfea_cli.sim.tasks import TaskError, load_tasks, paper_tasks
+        from pfea_cli.sim.tasks import TaskError, load_tasks, suite_tasks
 
         cfg = cli_common.load_config()
         if perception:
@@ -55,12 +57,8 @@ def register(app: typer.Typer) -> None:
         try:
             if tasks_file:
                 task_list = load_tasks(tasks_file)
-            elif suite == "paper":
-                task_list = list(paper_tasks())
             else:
-                raise UserError(
-                    f"unknown suite '{suite}'; use --suite paper or --tasks FILE.toml", usage=True
-                )
+                task_list = list(suite_tasks(suite))  # an unknown suite names the known ones
         except TaskError as exc:
             raise UserError(str(exc), usage=True) from None
         if only:

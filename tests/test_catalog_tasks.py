@@ -79,18 +79,18 @@ def test_unknown_object_lists_the_known_ones() -> None:
 # ---------------------------------------------------------------- scenes
 
 
-def test_ten_scenes_of_known_objects() -> None:
+def test_eleven_scenes_of_known_objects() -> None:
     all_scenes = scenes()
-    assert list(all_scenes) == list(range(1, 11))
+    assert list(all_scenes) == list(range(1, 12))  # the paper's 10 + its real desk
     for s in all_scenes.values():
         assert s.objects and all(catalog_mod.get(n) for n in s.objects)
-    with pytest.raises(SceneError, match="no scene 11"):
-        get_scene(11)
+    with pytest.raises(SceneError, match="no scene 12"):
+        get_scene(12)
 
 
-@pytest.mark.parametrize("sid", range(1, 11))
+@pytest.mark.parametrize("sid", range(1, 12))
 def test_layouts_are_seeded_and_never_overlap(sid: int) -> None:
-    names = get_scene(sid).objects
+    names = tuple(n for n in get_scene(sid).objects if not catalog_mod.get(n).fixture)
     for seed in range(3):
         poses = layout(names, seed)
         assert poses == layout(names, seed)  # the seed fixes the layout
@@ -191,10 +191,10 @@ def test_task_file_toml_syntax_error_names_the_line() -> None:
 def test_cli_scenes_table_and_json() -> None:
     r = CliRunner().invoke(app, ["scenes"])
     assert r.exit_code == 0, r.output
-    assert "10 scenes" in r.output and "blocks and bowls" in flat(r.output)
+    assert "11 scenes" in r.output and "blocks and bowls" in flat(r.output)
     r = CliRunner().invoke(app, ["scenes", "--json"])
     data = json.loads(r.stdout)
-    assert [s["id"] for s in data] == list(range(1, 11))
+    assert [s["id"] for s in data] == list(range(1, 12))
     assert "red_bowl" in data[2]["objects"]
 
 

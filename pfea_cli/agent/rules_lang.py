@@ -313,9 +313,12 @@ def parse(instruction: str) -> list[Intent]:
             )
         verb_kind = kind
         order, clause = _order(clause)
-        body = re.sub(
-            rf"^.*?\b({'|'.join(map(re.escape, STACK_VERBS + PLACE_VERBS))})\b", "", clause
-        ).strip()
+        verb = re.search(rf"\b({'|'.join(map(re.escape, STACK_VERBS + PLACE_VERBS))})\b", clause)
+        if verb and verb.group(1) in ("go", "goes") and find_nouns(clause[: verb.start()]):
+            # Subject first: 'everything but the stapler goes in the box'.
+            body = f"{clause[: verb.start()]} {clause[verb.end() :]}".strip()
+        else:
+            body = clause[verb.end() :].strip() if verb else clause
         body = re.sub(
             r"\b(sequentially|one by one|one on top of (?:the )?other|on top of each other|up|away|neatly|together)\b",
             " ",

@@ -10,7 +10,7 @@ from pathlib import Path
 from statistics import mean
 from typing import Any
 
-from pfea_cli.sim.tasks import Task
+from pfea_cli.sim.tasks import Task, real_tasks
 
 PAPER_ABLATION = {  # Table "three_data": average partial-credit score
     "no-planner": {"prompted": 0.69, "unprompted": 0.45},
@@ -20,6 +20,7 @@ PAPER_ABLATION = {  # Table "three_data": average partial-credit score
 PAPER_TOTALS = {
     "prompted": {"pfea": 0.82, "llm": 0.65},
     "unprompted": {"planning": 0.83, "pfea": 0.74, "llm": 0.35},
+    "real": {"pfea": 0.68, "llm": 0.40},  # Table "real_data": no planning column
 }
 SCORING = (
     "Success: the task's goal holds on the simulator's true state at the end (1/0). "
@@ -71,9 +72,11 @@ def markdown(
         " attempts | s/episode |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+    real = [t for t in tasks if t in real_tasks()]
     groups: dict[str, list[Task]] = {
-        "prompted": [t for t in tasks if t.prompted],
-        "unprompted": [t for t in tasks if not t.prompted],
+        "prompted": [t for t in tasks if t.prompted and t not in real],
+        "unprompted": [t for t in tasks if not t.prompted and t not in real],
+        "real": real,
     }
     for name, group in groups.items():
         for t in group:
@@ -107,8 +110,9 @@ def markdown(
         cells = []
         for a in ("no-planner", "no-evaluator", "pfea"):
             vals = [agg[(t.id, a)]["score"] for t in group if (t.id, a) in agg]
-            cells += [_pct(mean(vals)) if vals else "—", _pct(PAPER_ABLATION[a][name])]
-        lines.append(f"| Ten {name} tasks | " + " | ".join(cells) + " |")
+            cells += [_pct(mean(vals)) if vals else "—", _pct(PAPER_ABLATION[a].get(name))]
+        if group:
+            lines.append(f"| {len(group)} {name} tasks | " + " | ".join(cells) + " |")
     stages: dict[str, list[float]] = defaultdict(list)
     for r in records:
         for k, v in r.get("stages_ms", {}).items():

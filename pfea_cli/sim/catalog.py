@@ -39,6 +39,14 @@ CATEGORY_WORDS = {
     ),
     "tool": ("tool", "tools"),
     "box": ("box", "boxes"),
+    "stationery": (
+        "stationery",
+        "office supplies",
+        "desk item",
+        "desk items",
+        "office item",
+        "office items",
+    ),
 }
 
 
@@ -59,6 +67,8 @@ class Entry:
     letter: str | None = None
     symmetric: bool | None = None
     container: bool = False
+    fixture: bool = False
+    """Part of the furniture (a desk mat): static, never picked, not reported as an object."""
     aliases: tuple[str, ...] = ()
     extra: dict[str, Any] = field(default_factory=dict)
 
@@ -101,6 +111,7 @@ _KNOWN = {
     "letter",
     "symmetric",
     "container",
+    "fixture",
     "aliases",
     "size",
     "radius",
@@ -142,6 +153,7 @@ def _entry(name: str, raw: dict[str, Any], colors: dict[str, list[float]]) -> En
         letter=raw.get("letter"),
         symmetric=raw.get("symmetric"),
         container=bool(raw.get("container", False)),
+        fixture=bool(raw.get("fixture", False)),
         aliases=tuple(raw.get("aliases", ())),
     )
 

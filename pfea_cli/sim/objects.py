@@ -187,6 +187,11 @@ def build(cid: int, entry: Entry, x: float, y: float, yaw: float) -> int:
     pos = (x, y, base_height(entry) + 1e-3)
     orn = p.getQuaternionFromEuler((0, 0, yaw))
     mass = MASS_KG.get(s, DEFAULT_MASS_KG)
+    if entry.fixture:
+        # Sunk into the table so its top is 0.5 mm above z = 0: objects on it rest at the table
+        # height the skills and the layout assume, and it never moves.
+        mass = 0.0
+        pos = (x, y, 5e-4 - base_height(entry))
     if s == "box":
         half = [v / 2 for v in d["size"]]
         col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)

@@ -55,10 +55,16 @@ def get_scene(sid: int) -> Scene:
 
 
 def layout(objects: tuple[str, ...], seed: int) -> dict[str, tuple[float, float, float]]:
-    """Random (x, y, yaw) per object; containers first (they need the most room)."""
+    """Random (x, y, yaw) per object; containers first (they need the most room). Fixtures (a
+    desk mat) lie flat at the middle of the placement area, under the objects."""
     rng = random.Random(seed)
+    all_entries = [catalog.get(n) for n in objects]
+    fixtures = {
+        e.name: ((TABLE_X[0] + TABLE_X[1]) / 2, 0.0, 0.0) for e in all_entries if e.fixture
+    }
     entries = sorted(
-        (catalog.get(n) for n in objects), key=lambda e: (not e.container, -max(e.footprint_m))
+        (e for e in all_entries if not e.fixture),
+        key=lambda e: (not e.container, -max(e.footprint_m)),
     )
     for _attempt in range(200):
         placed: dict[str, tuple[float, float, float, float]] = {}
@@ -83,7 +89,7 @@ def layout(objects: tuple[str, ...], seed: int) -> dict[str, tuple[float, float,
                 ok = False
                 break
         if ok:
-            return {n: (x, y, yaw) for n, (x, y, yaw, _) in placed.items()}
+            return {**fixtures, **{n: (x, y, yaw) for n, (x, y, yaw, _) in placed.items()}}
     raise SceneError(f"could not lay out {len(objects)} objects without overlap; remove some")
 
 

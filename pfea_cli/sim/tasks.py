@@ -16,6 +16,8 @@ from pfea_cli.sim.goals import PREDICATES
 from pfea_cli.sim.scenes import SceneError, get_scene
 
 TASKS_PATH = Path(__file__).with_name("tasks.toml")
+REAL_TASKS_PATH = Path(__file__).with_name("tasks_real.toml")
+SUITES = ("paper", "real")
 _FIELDS = {"id", "scene", "instruction", "prompted", "type", "goal", "oracle", "paper", "replace"}
 _CLAUSE_FIELDS = {"pred", "objects", "container", "base", "except", "match", "order", "containers"}
 
@@ -110,8 +112,22 @@ def paper_tasks() -> tuple[Task, ...]:
     return tuple(parse_tasks(TASKS_PATH.read_text(encoding="utf-8"), str(TASKS_PATH)))
 
 
+@lru_cache(maxsize=1)
+def real_tasks() -> tuple[Task, ...]:
+    """The paper's four real-world tasks (Table "real_data") on the simulated desk, scene 11."""
+    return tuple(parse_tasks(REAL_TASKS_PATH.read_text(encoding="utf-8"), str(REAL_TASKS_PATH)))
+
+
+def suite_tasks(suite: str) -> tuple[Task, ...]:
+    if suite == "paper":
+        return paper_tasks()
+    if suite == "real":
+        return real_tasks()
+    raise TaskError(f"unknown suite '{suite}'; known: {', '.join(SUITES)}")
+
+
 def get_task(tid: str) -> Task:
-    for t in paper_tasks():
+    for t in (*paper_tasks(), *real_tasks()):
         if t.id == tid:
             return t
     raise TaskError(f"no task '{tid}'; see `pfea tasks`")
@@ -120,7 +136,7 @@ def get_task(tid: str) -> Task:
 def find_task(instruction: str, scene: int) -> Task | None:
     """The paper task with this exact instruction in this scene (case and spaces ignored)."""
     key = " ".join(instruction.lower().split()).rstrip(".")
-    for t in paper_tasks():
+    for t in (*paper_tasks(), *real_tasks()):
         if t.scene == scene and " ".join(t.instruction.lower().split()) == key and not t.replace:
             return t
     return None

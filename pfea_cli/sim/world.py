@@ -86,6 +86,8 @@ class World:
         self.camera = CameraModel.from_settings(cfg.camera)
         self.bodies: dict[str, int] = {}
         self.entries: dict[str, Entry] = {}
+        self.fixtures: dict[str, int] = {}
+        """Furniture such as a desk mat: rendered, collides, but not an object of the scene."""
 
     # --- lifecycle ---
 
@@ -115,6 +117,9 @@ class World:
 
     def add(self, entry: Entry, x: float, y: float, yaw: float) -> int:
         body = objects.build(self.cid, entry, x, y, yaw)
+        if entry.fixture:
+            self.fixtures[entry.name] = body
+            return body
         self.bodies[entry.name] = body
         self.entries[entry.name] = entry
         return body
