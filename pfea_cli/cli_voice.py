@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
+import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import typer
+from rich.markup import escape
 
 from pfea_cli import cli_common
 from pfea_cli import config as config_mod
@@ -43,14 +48,54 @@ def _status_line(s: Any) -> str:
     return line
 
 
-def _agent(cfg: config_mod.Config, scene: int, seed: int) -> Any:
+@contextmanager
+def _user_errors(*kinds: type[BaseException]) -> Iterator[None]:
+    """cli_common.user_errors, with the message escaped: our messages name config sections
+    ('[asr] model') that rich would otherwise take for markup and drop."""
     try:
-        from pfea_cli.agent.session import AgentSession
-    except ImportError as exc:
-        raise cli_common.UserError(
-            f"the agent is not available ({exc}); `pfea say` and `pfea devices` work without it"
-        ) from None
-    return AgentSession(cfg, scene=scene, seed=seed)
+        yield
+    except kinds as exc:
+        if cli_common.STATE.debug:
+            raise
+        cli_common.console_err.print(f"[red]error:[/red] {escape(str(exc))}")
+        raise typer.Exit(1) from None
+    except cli_common.UserError as exc:
+        if cli_common.STATE.debug:
+            raise
+        cli_common.console_err.print(f"[red]error:[/red] {exc}")
+        raise typer.Exit(2 if exc.usage else 1) from None
+
+
+@contextmanager
+def _stdout_to_stderr() -> Iterator[None]:
+    """pybullet prints a build banner on fd 1 when it loads; keep stdout clean for --json."""
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:
+        yield
+        return
+    os.dup2(2, 1)
+    try:
+        yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def _agent(cfg: config_mod.Config, scene: int, seed: int) -> Any:
+    with _stdout_to_stderr():
+        try:
+            from pfea_cli.agent import session
+        except ImportError as exc:
+            raise cli_common.UserError(
+                f"the agent is not available ({exc}); `pfea say` and `pfea devices` work without it"
+            ) from None
+        expected = getattr(session, "SessionError", ())
+        try:
+            return session.AgentSession(cfg, scene=scene, seed=seed)
+        except expected as exc:  # one line naming the fix (unknown brain, missing key ...)
+            raise cli_common.UserError(escape(str(exc))) from None
 
 
 def _hints(handler: Any) -> Any:
@@ -80,7 +125,7 @@ def register(app: typer.Typer) -> None:
         from pfea_cli.speech.tts import open_speaker
 
         cfg = cli_common.load_config()
-        with cli_common.user_errors(*VOICE_ERRORS):
+        with _user_errors(*VOICE_ERRORS):
             speaker = open_speaker(voice or cfg.tts.voice, cfg.tts)
             t0 = time.perf_counter()
             audio = speaker.synthesize(text)
@@ -106,7 +151,7 @@ def register(app: typer.Typer) -> None:
 
         from pfea_cli.audio.capture import list_devices
 
-        with cli_common.user_errors(*VOICE_ERRORS):
+        with _user_errors(*VOICE_ERRORS):
             found = list_devices()
         table = Table("#", "name", "in", "out", "rate", "default")
         for d in found:
@@ -137,7 +182,7 @@ def register(app: typer.Typer) -> None:
         from pfea_cli.speech.tts import open_speaker
 
         cfg = _cfg_with(cli_common.load_config(), device, output_device, voice)
-        with cli_common.user_errors(*VOICE_ERRORS):
+        with _user_errors(*VOICE_ERRORS):
             with console.status("loading speech models ..."):
                 transcriber = build_transcriber(cfg.asr)
                 speaker = open_speaker(cfg.tts.voice, cfg.tts)
@@ -196,7 +241,7 @@ def register(app: typer.Typer) -> None:
         from pfea_cli.speech.tts import open_speaker
 
         cfg = _cfg_with(cli_common.load_config(), "", "", voice)
-        with cli_common.user_errors(*VOICE_ERRORS):
+        with _user_errors(*VOICE_ERRORS):
             source = WavSource(
                 file, cfg.audio.rate, cfg.audio.chunk_s, tail_s=cfg.audio.silence_end_s
             )
@@ -250,7 +295,7 @@ def register(app: typer.Typer) -> None:
         from pfea_cli.control import request, socket_path
 
         cfg = cli_common.load_config()
-        with cli_common.user_errors(ControlError):
+        with _user_errors(ControlError):
             return request(socket_path(cfg.daemon), message, cfg.daemon.socket_timeout_s)
         raise AssertionError("unreachable")
 
