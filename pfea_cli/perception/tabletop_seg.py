@@ -31,6 +31,9 @@ _CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
 TRACK_M = 0.01
 """A view of the same colour centred within this of one of the last observation's boxes (xy),
 with its top as high (within this), is the same object."""
+HIDDEN_FRACTION = 0.7
+"""A block that stayed put but shows less than this fraction of its pixels is partly hidden:
+it keeps the shape it was seen with."""
 SPLIT_FRACTION = 0.05
 MIN_PART_M = 0.015
 """A segment (or colour region) smaller than this across is a sliver, not an object."""
@@ -276,22 +279,25 @@ def _split_colours(seg: Segment, hues: np.ndarray, s: PerceptionSettings) -> lis
         mask[seg.vs[sel] - v0, seg.us[sel] - u0] = 1
         n, comp = cv2.connectedComponents(mask, connectivity=4)
         local = comp[seg.vs - v0, seg.us - u0]
-        for k in range(1, n):
-            part = sel & (local == k)
-            if part.sum() < s.min_pixels or np.ptp(seg.pts[part, :2], axis=0).max() < MIN_PART_M:
-                continue  # a sliver (anti-aliased edges, a shadowed seam): not a thing
-            h = seg.heights[part]
-            # What does not reach down to the table rests on what is under it.
-            low = float(np.percentile(h, 2))
-            floor = low if low > seg.floor_m + CONTENT_STEP_M else seg.floor_m
-            out.append(Segment(seg.vs[part], seg.us[part], seg.pts[part], h, floor_m=floor))
+        sizes = np.bincount(local[sel], minlength=n)
+        # One piece per colour: a block half-hidden behind the one on it shows as two patches.
+        part = sel & (sizes[local] >= s.min_pixels)
+        if part.sum() < s.min_pixels or np.ptp(seg.pts[part, :2], axis=0).max() < MIN_PART_M:
+            continue  # a sliver (anti-aliased edges, a shadowed seam): not a thing
+        h = seg.heights[part]
+        # What does not reach down to the table rests on what is under it.
+        low = float(np.percentile(h, 2))
+        floor = low if low > seg.floor_m + CONTENT_STEP_M else seg.floor_m
+        out.append(Segment(seg.vs[part], seg.us[part], seg.pts[part], h, floor_m=floor))
     return out or [seg]
 
 
 def views_from(seg: Segmentation, rgb: np.ndarray,
                previous: tuple[ObjectView, ...] = ()) -> list[ObjectView]:
-    """Describe every segment (in segment order) and give each a unique, groundable name;
-    what stays where it was keeps the name (and, when now partly hidden, the shape) it had."""
+    """Describe every segment (in segment order) and give each a unique, groundable name.
+
+    Names follow from the descriptions of everything in view, so they stay put from one frame to
+    the next; a block now partly hidden under another keeps the description it had."""
     views = [describe_segment(sg, rgb, seg.plane).view("") for sg in seg.segments]
     views = [_inherit(v, previous) for v in views]
     return _unique_names(views)
@@ -306,20 +312,20 @@ def _inherit(view: ObjectView, previous: tuple[ObjectView, ...]) -> ObjectView:
     if not same:
         return dataclasses.replace(view, name=_base_name(view))
     p = min(same, key=lambda o: math.dist(o.position[:2], view.position[:2]))
-    if view.category == "object" and p.category == "block":
+    seen = p.attributes.get("pixels_seen", p.attributes.get("pixels", 0))
+    hidden = view.attributes["pixels"] < HIDDEN_FRACTION * seen
+    if p.category == "block" and (view.category == "object" or hidden):
         # A block under another shows only its sides now: it is still the block it was, where
         # it was (the centroid of what is left in view is off-centre).
-        kept = {k: p.attributes[k] for k in ("sides", "corners", "shape", "aliases")
+        kept = {k: p.attributes[k] for k in ("sides", "corners", "shape", "aliases", "name_base")
                 if k in p.attributes}
         return dataclasses.replace(
-            view, name=p.name, label=p.label, category=p.category, yaw=p.yaw,
+            view, name=_base_name(p), label=p.label, category=p.category, yaw=p.yaw,
             position=(p.position[0], p.position[1], view.position[2]),
             aabb_min=(p.aabb_min[0], p.aabb_min[1], view.aabb_min[2]),
             aabb_max=(p.aabb_max[0], p.aabb_max[1], view.aabb_max[2]),
-            attributes={**view.attributes, **kept},
+            attributes={**view.attributes, **kept, "pixels_seen": seen},
         )
-    if p.label == view.label:
-        return dataclasses.replace(view, name=p.name)
     return dataclasses.replace(view, name=_base_name(view))
 
 
