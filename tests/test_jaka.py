@@ -9,7 +9,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from pfea_cli.config import ArmSettings, JakaSettings
+from pfea_cli.config import Config, ArmSettings, JakaSettings
 from pfea_cli.robots.arm import ArmError, Pose, WorkspaceError
 from pfea_cli.robots.jaka import JakaArm
 from pfea_cli.robots.jaka_emulated_arm import fake_cart, fake_joints
@@ -71,7 +71,8 @@ def test_move_l_sends_mm_degrees_and_mm_per_s(emu: JakaEmulator) -> None:
 def test_speed_is_clipped_to_the_arm_limit(emu: JakaEmulator) -> None:
     with make_arm(emu) as arm:
         arm.move_to(Pose(0.35, 0.0, 0.3), speed=9.0)
-        assert sent(emu, "moveL")[-1]["speed"] == pytest.approx(500.0)  # max_speed 0.5 m/s
+        limit_mm_s = 1000.0 * Config().arm.max_speed
+        assert sent(emu, "moveL")[-1]["speed"] == pytest.approx(limit_mm_s)
 
 
 def test_move_takes_time_proportional_to_distance(emu: JakaEmulator) -> None:

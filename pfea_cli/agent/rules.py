@@ -137,10 +137,11 @@ def _pairs_by_color(
                 raise _Refuse(f"there is no {o.color} {conts[0].category} for the {o.label}")
             pairs.append((o, match[0]))
         return pairs
-    # A derangement by colour: rotate the containers until no object meets its own colour.
-    for shift in range(1, len(conts) + 1):
-        rot = conts[shift:] + conts[:shift]
-        pairs = [(o, rot[i % len(rot)]) for i, o in enumerate(objs)]
+    # A pairing where no object meets its own colour; with several bowls per colour any works.
+    from itertools import permutations
+
+    for order in permutations(conts, min(len(conts), len(objs))):
+        pairs = [(o, order[i % len(order)]) for i, o in enumerate(objs)]
         if all(o.color != c.color for o, c in pairs):
             return pairs
     raise _Refuse("I can't give every block a bowl of another colour")

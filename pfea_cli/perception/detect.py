@@ -23,7 +23,10 @@ class Detector(Protocol):
     name: str
 
     def observe(self) -> Observation:
-        """Look at the scene now and report every object found, in world coordinates."""
+        """Look at the scene now and report every object found, in world coordinates.
+
+        Open-vocabulary engines also have `expect(phrases)`: the skills call it with the step's
+        object phrases before they look, so the model is queried for exactly those."""
 
 
 def describe_points(pts: np.ndarray) -> dict[str, object]:

@@ -31,6 +31,7 @@ def names_for(view: ObjectView) -> set[str]:
     out = {normalise(view.name), normalise(view.label)}
     if entry is not None:
         out |= {normalise(a) for a in entry.aliases}
+    out |= {normalise(a) for a in view.attributes.get("aliases", ())}
     out |= {f"{view.color} {w}" for w in (view.label.split()[-1],)}
     return out
 

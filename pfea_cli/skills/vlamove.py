@@ -60,20 +60,26 @@ class Skills:
     # ------------------------------------------------------------------ API
 
     def pick_place(self, obj: str, target: str) -> SkillResult:
-        picked = self.pick(obj)
+        self._expect(obj, target)
+        picked = self._pick(obj)
         if not picked.ok:
             return self._record(SkillResult("pick_place", (obj, target), False, picked.message))
         placed = self.place(target)
         return self._record(SkillResult("pick_place", (obj, target), placed.ok, placed.message))
 
     def stack_on(self, obj: str, base: str) -> SkillResult:
-        picked = self.pick(obj)
+        self._expect(obj, base)
+        picked = self._pick(obj)
         if not picked.ok:
             return self._record(SkillResult("stack_on", (obj, base), False, picked.message))
         placed = self._place(base, stack=True, skill="stack_on")
         return self._record(SkillResult("stack_on", (obj, base), placed.ok, placed.message))
 
     def pick(self, obj: str) -> SkillResult:
+        self._expect(obj)
+        return self._pick(obj)
+
+    def _pick(self, obj: str) -> SkillResult:
         args = (obj,)
         if self.held is not None:
             return self._fail("pick", args, f"I am already holding the {self.held.view.label}")
@@ -214,6 +220,12 @@ class Skills:
         self.arm.open_gripper()
         self.held = None
         self._safe_home()
+
+    def _expect(self, *phrases: str) -> None:
+        """Tell an open-vocabulary detector which phrases the next looks must find."""
+        expect = getattr(self.detector, "expect", None)
+        if expect is not None:
+            expect(list(phrases))
 
     def _look(self) -> Observation:
         self.last_obs = self.detector.observe()
