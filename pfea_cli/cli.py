@@ -7,6 +7,7 @@ import logging
 import sys
 
 import typer
+from rich.markup import escape
 
 from pfea_cli import cli_common
 
@@ -56,7 +57,7 @@ def main() -> None:
     try:
         app()
     except cli_common.UserError as exc:
-        cli_common.console_err.print(f"[red]error:[/red] {exc}")
+        cli_common.console_err.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
         sys.exit(2 if exc.usage else 1)
 
 

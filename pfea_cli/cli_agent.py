@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import typer
+from rich.markup import escape
 
 from pfea_cli import cli_common
 from pfea_cli.cli_common import UserError, console
@@ -27,12 +28,28 @@ def register(app: typer.Typer) -> None:
         ),
         gui: bool = typer.Option(False, "--gui", help="open the PyBullet window"),
         as_json: bool = typer.Option(False, "--json", help="print one JSON object instead of text"),
+        arm: str = typer.Option("", "--arm", help="sim | jaka (default: [arm] kind)"),
+        host: str = typer.Option("", "--host", help="JAKA controller IP (default: [jaka] host)"),
+        port: int = typer.Option(0, "--port", help="JAKA command port (default: [jaka])"),
+        frames: str = typer.Option(
+            "", "--frames", help="real arm: read the camera's latest frames from DIR"
+        ),
+        calibration: str = typer.Option(
+            "", "--calibration", help="real arm: extrinsics JSON (default: [camera])"
+        ),
+        dry_run: bool = typer.Option(
+            False,
+            "--dry-run",
+            help="real arm: rehearse in the simulator first (always on with [arm] require_dry_run)",
+        ),
     ) -> None:
         """Carry out INSTRUCTION in a simulated scene; exit 0 when the goal holds, 1 when not."""
         from pfea_cli import config as config_mod
-        from pfea_cli.agent.session import AgentSession, SessionError
-        from pfea_cli.sim.scenes import SceneError
-        from pfea_cli.sim.tasks import TaskError, get_task
+
+        with cli_common.quiet_stdout():
+            from pfea_cli.agent.session import AgentSession, SessionError
+            from pfea_cli.sim.scenes import SceneError
+            from pfea_cli.sim.tasks import TaskError, get_task
 
         cfg = cli_common.load_config()
         if perception:
@@ -46,19 +63,49 @@ def register(app: typer.Typer) -> None:
 
         def report(line: str) -> None:
             if not as_json:
-                console.print(f"[cyan]pfea[/cyan] {line}", highlight=False)
+                console.print(f"[cyan]pfea[/cyan] {escape(line)}", highlight=False)
 
+        rig, rehearse = None, False
+        if (arm or cfg.arm.kind) == "jaka":
+            from pfea_cli.agent.real_rig import RigError, make_real_rig
+
+            cfg = config_mod.replace(
+                cfg, "jaka", host=host or cfg.jaka.host, command_port=port or cfg.jaka.command_port
+            )
+            if calibration:
+                cfg = config_mod.replace(cfg, "camera", extrinsics_file=calibration)
+            rehearse = dry_run or cfg.arm.require_dry_run
+            try:
+                rig = make_real_rig(cfg, frames or None)
+            except RigError as exc:
+                raise UserError(str(exc)) from None
+        elif (arm or cfg.arm.kind) != "sim":
+            raise UserError(f"unknown arm '{arm or cfg.arm.kind}'; use --arm sim or jaka", True)
         try:
             session = AgentSession(
-                cfg, scene, seed, task=the_task, brain=brain or None, gui=gui, report=report
+                cfg,
+                scene,
+                seed,
+                task=the_task,
+                brain=brain or None,
+                gui=gui,
+                report=report,
+                rig=rig,
+                dry_run=rehearse,
             )
         except (SessionError, SceneError) as exc:
+            if rig is not None:
+                rig.close()
             raise UserError(str(exc), usage=True) from None
         with session:
             if not as_json:
+                where = f"scene {scene} (seed {seed})"
+                if rig is not None:
+                    where = f"JAKA at {cfg.jaka.host}:{cfg.jaka.command_port}" + (
+                        ", dry run first" if rehearse else ""
+                    )
                 console.print(
-                    f"[bold]scene {scene}[/bold] (seed {seed}), brain [bold]{session.brain.name}[/bold]: "  # noqa: E501
-                    f"{instruction}",
+                    f"[bold]{where}[/bold], brain [bold]{session.brain.name}[/bold]: {instruction}",
                     highlight=False,
                 )
             result = session.run(instruction)

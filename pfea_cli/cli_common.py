@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import os
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -11,11 +12,12 @@ from typing import TypeVar
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 
 from pfea_cli import config as config_mod
 
 console = Console()
-console_err = Console(stderr=True)
+console_err = Console(stderr=True, soft_wrap=True)  # errors stay one line
 
 T = TypeVar("T")
 
@@ -38,7 +40,7 @@ def guard(fn: Callable[..., T]) -> Callable[..., T]:
         except UserError as exc:
             if STATE.debug:
                 raise
-            console_err.print(f"[red]error:[/red] {exc}", highlight=False)
+            console_err.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
             raise typer.Exit(2 if exc.usage else 1) from None
 
     return wrapper
@@ -68,12 +70,12 @@ def user_errors(*kinds: type[BaseException]) -> Iterator[None]:
     except kinds as exc:
         if STATE.debug:
             raise
-        console_err.print(f"[red]error:[/red] {exc}")
+        console_err.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
         raise typer.Exit(1) from None
 
 
 def fail(message: str, code: int = 1) -> None:
-    console_err.print(f"[red]error:[/red] {message}")
+    console_err.print(f"[red]error:[/red] {escape(message)}", highlight=False)
     raise typer.Exit(code)
 
 
@@ -83,5 +85,23 @@ def run_guarded(fn: Callable[[], T]) -> T:
     except UserError as exc:
         if STATE.debug:
             raise
-        console_err.print(f"[red]error:[/red] {exc}")
+        console_err.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
         sys.exit(2 if exc.usage else 1)
+
+
+@contextmanager
+def quiet_stdout() -> Iterator[None]:
+    """pybullet prints a build banner on fd 1 when it loads; keep stdout clean for --json."""
+    sys.stdout.flush()
+    try:
+        saved = os.dup(1)
+    except OSError:
+        yield
+        return
+    os.dup2(2, 1)
+    try:
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)

@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
-import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -66,21 +64,7 @@ def _user_errors(*kinds: type[BaseException]) -> Iterator[None]:
         raise typer.Exit(2 if exc.usage else 1) from None
 
 
-@contextmanager
-def _stdout_to_stderr() -> Iterator[None]:
-    """pybullet prints a build banner on fd 1 when it loads; keep stdout clean for --json."""
-    sys.stdout.flush()
-    try:
-        saved = os.dup(1)
-    except OSError:
-        yield
-        return
-    os.dup2(2, 1)
-    try:
-        yield
-    finally:
-        os.dup2(saved, 1)
-        os.close(saved)
+_stdout_to_stderr = cli_common.quiet_stdout
 
 
 def _agent(cfg: config_mod.Config, scene: int, seed: int) -> Any:
