@@ -31,8 +31,7 @@ CONFIG_HEADER = """\
 
 
 def _fail(message: str, code: int = 1) -> None:
-    # Escaped: messages quote TOML like "[sim] gui", which rich would take for markup.
-    cli_common.fail(escape(message), code)
+    cli_common.fail(message, code)  # it escapes rich markup ("[sim] gui" is TOML, not a style)
 
 
 def _config() -> config_mod.Config:

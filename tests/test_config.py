@@ -165,5 +165,5 @@ def test_cli_config_error_is_one_line_exit_2(tmp_path: Path) -> None:
     bad = write(tmp_path, "sim = 3\n")
     r = CliRunner().invoke(app, ["--config", str(bad), "config", "--dump"])
     assert r.exit_code == 2
-    assert "[sim] must be a table" in flat(r.output)
+    assert "error: [sim] must be a table" in flat(r.output)  # escaped once, shown verbatim
     assert "Traceback" not in r.output
