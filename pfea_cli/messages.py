@@ -128,6 +128,10 @@ class Plan:
     """Machine-checkable form of expected_outcome (goal predicates, see sim/goals.py)."""
     message: str = ""
     """What to say instead of acting (a question, "I don't see a pear"); empty when acting."""
+    choices: tuple[str, ...] = ()
+    """When `message` asks "which X?": the labels of the candidates, best first."""
+    ambiguous: str = ""
+    """The phrase that fits several objects ('the plate')."""
 
     @property
     def refused(self) -> bool:

@@ -7,6 +7,7 @@ CLI, spoken by the daemon). Generated code only ever runs through skills/sandbox
 from __future__ import annotations
 
 import logging
+import re
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -21,6 +22,8 @@ from pfea_cli.skills.sandbox import SandboxError, run_program
 log = logging.getLogger(__name__)
 
 Report = Callable[[str], None]
+Ask = Callable[[str], "str | None"]
+YES = frozenset({"yes", "y", "yeah", "yep", "sure", "ok", "okay", "correct", "right"})
 
 
 @dataclass
@@ -87,6 +90,7 @@ class AgentLoop:
         fallback: Brain | None = None,
         use_evaluator: bool = True,
         near_miss_max_ratio: float = 0.0,
+        ask: Ask | None = None,
     ) -> None:
         self.brain = brain
         self.skills = skills
@@ -96,6 +100,8 @@ class AgentLoop:
         self.fallback = fallback
         self.use_evaluator = use_evaluator
         self.near_miss_max_ratio = near_miss_max_ratio
+        self.ask = ask
+        """Puts a question to the user; their answer, or None (timeout, nobody) to cancel."""
         self.stopped = False
 
     def _timed(self, result: RunResult, stage: str, fn: Callable[[], Any]) -> Any:
@@ -144,12 +150,21 @@ class AgentLoop:
                 return result
             attempt = Attempt(plan)
             result.attempts.append(attempt)
+            if not plan.steps and plan.choices and self.ask is not None:
+                clarified = self._clarify(instruction, plan)
+                if clarified is None:
+                    result.message = "Cancelled; nothing moved."
+                    self.report(result.message)
+                    return result
+                instruction = result.heard_as = clarified
+                continue
             if not plan.steps:
                 result.message = plan.message or "I have no steps for that."
                 result.success = plan.message == "that is already done"
                 self.report(result.message[:1].upper() + result.message[1:])
                 return result
-            header = "Plan" if attempt_no == 1 else f"New plan (attempt {attempt_no})"
+            replan = any(a.plan.steps for a in result.attempts[:-1])
+            header = f"New plan (attempt {attempt_no})" if replan else "Plan"
             self.report(
                 f"{header}: " + " ".join(f"{i}) {s.text}" for i, s in enumerate(plan.steps, 1))
             )
@@ -182,6 +197,29 @@ class AgentLoop:
         result.message = f"I gave up after {self.max_attempts} attempts; still left: {feedback}"
         self.report(result.message)
         return result
+
+    def _clarify(self, instruction: str, plan: Plan) -> str | None:
+        """Ask which object was meant; the instruction naming it, or None to cancel."""
+        answer = self.ask(plan.message[:1].upper() + plan.message[1:]) if self.ask else None
+        if not answer:
+            return None
+        words = set(re.findall(r"[a-z]+", answer.lower()))
+        if words & YES and len(words) <= 3:
+            choice = plan.choices[0]
+        else:
+            scored = [(len(words & set(c.lower().split())), c) for c in plan.choices]
+            best = max(score for score, _ in scored)
+            winners = [c for score, c in scored if score == best]
+            if best == 0 or len(winners) > 1:
+                self.report(f"I still don't know which one you mean by '{answer}'; nothing moved.")
+                return None
+            choice = winners[0]
+        phrase = plan.ambiguous or choice.split()[-1]
+        matches = list(re.finditer(rf"\b(?:the |a |an )?{re.escape(phrase)}\b", instruction, re.I))
+        if not matches:
+            return f"{instruction} (the {choice})"
+        m = matches[-1]
+        return f"{instruction[: m.start()]}the {choice}{instruction[m.end() :]}"
 
     def _execute(
         self, result: RunResult, attempt: Attempt, obs: Observation, feedback: str

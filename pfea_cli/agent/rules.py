@@ -28,7 +28,10 @@ DEFAULT_DEST = {
 
 
 class _Refuse(Exception):
-    pass
+    def __init__(self, message: str, choices: tuple[str, ...] = (), phrase: str = "") -> None:
+        super().__init__(message)
+        self.choices = choices
+        self.phrase = phrase
 
 
 def _size(v: ObjectView) -> float:
@@ -92,7 +95,8 @@ def _dest(intent: Intent, obs: Observation, objs: list[ObjectView]) -> ObjectVie
         try:
             return ground(intent.dest, obs, exclude=tuple(o.name for o in objs))
         except GroundingError as exc:
-            raise _Refuse(str(exc)) from None
+            labels = tuple(o.label for o in obs.objects if o.name in exc.candidates)
+            raise _Refuse(str(exc), labels, intent.dest) from None
     if intent.kind == "stack":
         return None
     cats = {o.category for o in objs}
@@ -157,7 +161,13 @@ class RulesBrain:
         except ParseError as exc:
             return Plan(steps=(), expected_outcome="", message=str(exc))
         except _Refuse as exc:
-            return Plan(steps=(), expected_outcome="", message=str(exc))
+            return Plan(
+                steps=(),
+                expected_outcome="",
+                message=str(exc),
+                choices=exc.choices,
+                ambiguous=exc.phrase,
+            )
 
     def _ground(self, intents: list[Intent], obs: Observation) -> Plan:
         steps: list[Step] = []
