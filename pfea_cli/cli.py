@@ -37,7 +37,15 @@ def _root(
 def _register_all() -> None:
     import importlib
 
-    for name in ("cli_sim", "cli_agent", "cli_voice", "cli_jaka", "cli_bench", "cli_perception"):
+    for name in (
+        "cli_sim",
+        "cli_agent",
+        "cli_voice",
+        "cli_jaka",
+        "cli_bench",
+        "cli_perception",
+        "cli_calibrate",
+    ):
         try:
             module = importlib.import_module(f"pfea_cli.{name}")
         except ModuleNotFoundError as exc:

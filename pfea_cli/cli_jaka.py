@@ -25,11 +25,34 @@ def register(app: typer.Typer) -> None:
         merge_replies: bool = typer.Option(
             False, "--merge-replies", help="resend the previous reply with each reply"
         ),
+        scene: int = typer.Option(
+            0, "--scene", help="drive the simulated arm in this scene (0: a kinematic arm only)"
+        ),
+        seed: int = typer.Option(0, "--seed", help="layout seed of --scene"),
+        frames: str = typer.Option(
+            "", "--frames", help="publish the sim camera's frames to DIR after every move"
+        ),
     ) -> None:
-        """Serve JAKA's TCP JSON protocol over a kinematic arm, on loopback only."""
+        """Serve JAKA's TCP JSON protocol over a kinematic arm (or the simulator), on loopback."""
         from pfea_cli.robots.jaka_emulator import LOOPBACK, JakaEmulator
 
         cfg = cli_common.load_config()
+        backend = None
+        if scene:
+            from pfea_cli.robots.jaka_sim_backend import sim_backend
+            from pfea_cli.sim.scenes import SceneError
+
+            try:
+                backend, calibration = sim_backend(cfg, scene, seed, frames or None)
+            except SceneError as exc:
+                cli_common.fail(str(exc), code=2)
+                return
+            if calibration is not None:
+                cli_common.console.print(
+                    f"frames in {frames}; the sim camera's true extrinsics are in {calibration} "
+                    f"(pfea run --arm jaka --frames {frames} --calibration {calibration})",
+                    highlight=False,
+                )
         try:
             emu = JakaEmulator(
                 host or LOOPBACK,
@@ -38,8 +61,11 @@ def register(app: typer.Typer) -> None:
                 speed_scale=speed_scale,
                 split_replies=split_replies,
                 merge_replies=merge_replies,
+                arm=backend,
             )
         except (OSError, ValueError) as exc:
+            if backend is not None:
+                backend.world.close()
             cli_common.fail(str(exc))
             return
         emu.start()
@@ -54,4 +80,7 @@ def register(app: typer.Typer) -> None:
             pass
         finally:
             emu.shutdown()
+            if backend is not None:
+                backend.halt()
+                backend.world.close()
             cli_common.console.print(f"served {len(emu.requests)} commands")

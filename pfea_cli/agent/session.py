@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from typing import Any
 
 from pfea_cli.agent.brain import Brain
 from pfea_cli.agent.loop import AgentLoop, RunResult
@@ -48,7 +49,11 @@ class AgentSession:
         brain: str | None = None,
         gui: bool | None = None,
         report: Callable[[str], None] | None = None,
+        rig: Any = None,
+        dry_run: bool = False,
     ) -> None:
+        """`rig`: a prebuilt rig (agent/real_rig.RealRig for a real arm) instead of a simulated
+        scene; `dry_run`: rehearse every attempt in a simulated twin first (agent/dry_run)."""
         self.cfg = cfg
         self.scene = scene
         self.seed = seed
@@ -57,7 +62,9 @@ class AgentSession:
         fallback = None
         if self.brain.name != cfg.agent.fallback and cfg.agent.fallback:
             fallback = make_brain(cfg, cfg.agent.fallback)
-        self.rig: Rig = make_rig(cfg, scene, seed, replace=task.replace if task else None, gui=gui)
+        self.rig: Rig = rig or make_rig(
+            cfg, scene, seed, replace=task.replace if task else None, gui=gui
+        )
         self._report = report or (lambda line: None)
         self.loop = AgentLoop(
             self.brain,
@@ -68,9 +75,14 @@ class AgentSession:
             fallback=fallback,
             near_miss_max_ratio=cfg.agent.near_miss_max_ratio,
         )
+        self.gate = None
+        if dry_run:
+            from pfea_cli.agent.dry_run import DryRun
+
+            self.gate = DryRun(cfg, self.brain, self.rig, lambda line: self._report(line), fallback)
 
     def run(self, instruction: str) -> RunResult:
-        return self.loop.run(instruction)
+        return (self.gate or self.loop).run(instruction)
 
     def true_goal_problems(self, instruction: str) -> list[str] | None:
         """Problems with the simulator's true state for the matching paper task (None: no task)."""
@@ -85,14 +97,16 @@ class AgentSession:
         previous = self._report
         self._report = report
         try:
-            self.rig.world.arm.clear_stop()
+            self.rig.arm.clear_stop()
             return self.run(text).success
         finally:
             self._report = previous
 
     def stop(self) -> None:
         self.loop.stop()
-        self.rig.world.arm.stop()
+        if self.gate is not None:
+            self.gate.stop()
+        self.rig.arm.stop()
 
     def close(self) -> None:
         self.rig.close()

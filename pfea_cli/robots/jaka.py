@@ -150,7 +150,10 @@ class JakaArm:
 
     def _move(self, target: Pose, speed: float | None, tilt: tuple[float, float]) -> Pose:
         pose, v = self.limits.apply(target, speed)  # refuses before anything is sent
-        self._stop.clear()
+        if self._stop.is_set():
+            # Sticky until clear_stop() (as SimArm): a skill's "go home after a failure" must not
+            # undo a stop the user asked for.
+            raise ArmError("motion stopped by request")
         s = self.settings
         cart = pose_to_cart(pose, s.tool_yaw_offset_deg, tilt)
 

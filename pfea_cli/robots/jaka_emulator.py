@@ -76,14 +76,17 @@ class JakaEmulator:
         speed_scale: float = 1.0,
         reach_mm: float = 1000.0,
         state_period_s: float = 0.1,
+        arm: EmulatedArm | None = None,
     ) -> None:
+        """`arm`: what the commands drive; default a kinematic EmulatedArm (see
+        jaka_sim_backend.SimBackedArm for the PyBullet-backed one)."""
         self.host = _loopback(host)
         self.split_replies = split_replies
         """Send each reply in chunks of this many bytes (0: whole)."""
         self.merge_replies = merge_replies
         """Send the previous reply again in the same write, before each reply."""
         self.state_period_s = state_period_s
-        self.arm = EmulatedArm(reach_mm, speed_scale)
+        self.arm = arm if arm is not None else EmulatedArm(reach_mm, speed_scale)
         self.requests: deque[dict[str, Any]] = deque(maxlen=2000)
         """Every request received, oldest first (for tests)."""
         self._faults: list[Fault] = []

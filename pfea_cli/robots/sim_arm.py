@@ -34,11 +34,14 @@ ARM_JOINTS = (
 )
 # Elbow up, wrist down: IK starts here so it stays in this branch.
 REST_POSE = (0.0, -1.9, 1.9, -1.571, -1.571, 0.0)
+MAX_TILT_DEG = 30.0
+"""move_tilted's limit, as JakaArm's."""
 
 
-def down_orientation(yaw: float) -> tuple[float, ...]:
-    """Quaternion of a tool pointing straight down whose fingers close along world angle `yaw`."""
-    return tuple(p.getQuaternionFromEuler((math.pi, 0.0, yaw)))
+def down_orientation(yaw: float, tilt: tuple[float, float] = (0.0, 0.0)) -> tuple[float, ...]:
+    """Quaternion of a tool pointing straight down whose fingers close along world angle `yaw`;
+    `tilt` (radians) leans it as JAKA's rx = 180 deg + tilt[0], ry = tilt[1] (same R = Rz Ry Rx)."""
+    return tuple(p.getQuaternionFromEuler((math.pi + tilt[0], tilt[1], yaw)))
 
 
 class _Kinematics:
@@ -155,6 +158,7 @@ class SimArm:
         self.kin = _kinematics(urdf)
         self.gripper = Robotiq2F85(cid, self.body, self._names, self._links, sim, step)
         self._stop = threading.Event()
+        self._tilt = (0.0, 0.0)
         self.motion_steps = 0
         for j, a in zip(self.joints, REST_POSE):
             p.resetJointState(self.body, j, a, physicsClientId=cid)
@@ -202,7 +206,10 @@ class SimArm:
         start = self.tool_pose()
         # Refuse an unreachable target before the arm moves at all.
         _, err = self.kin.solve(
-            self.q(), np.array(pose.xyz), down_orientation(pose.yaw), self.settings.ik_tolerance_m
+            self.q(),
+            np.array(pose.xyz),
+            down_orientation(pose.yaw, self._tilt),
+            self.settings.ik_tolerance_m,
         )
         if err > 0.005:
             raise ArmError(
@@ -219,7 +226,10 @@ class SimArm:
             f = k / n_way
             xyz = np.array(start.xyz) + f * (np.array(pose.xyz) - np.array(start.xyz))
             q_goal, err = self.kin.solve(
-                q_prev, xyz, down_orientation(yaw0 + f * dyaw), self.settings.ik_tolerance_m
+                q_prev,
+                xyz,
+                down_orientation(yaw0 + f * dyaw, self._tilt),
+                self.settings.ik_tolerance_m,
             )
             if err > 0.005:
                 raise ArmError(
@@ -235,6 +245,29 @@ class SimArm:
             q_prev = q_goal
         self._settle(q_prev)
         return pose
+
+    def move_tilted(
+        self, target: Pose, tilt_x_deg: float, tilt_y_deg: float, speed: float | None = None
+    ) -> Pose:
+        """move_to with the tool leaning up to MAX_TILT_DEG off vertical, as JakaArm.move_tilted
+        (hand-eye calibration poses need rotations about two axes)."""
+        if max(abs(tilt_x_deg), abs(tilt_y_deg)) > MAX_TILT_DEG:
+            raise ArmError(f"tilt beyond {MAX_TILT_DEG:g} degrees refused; use a smaller tilt")
+        self._tilt = (math.radians(tilt_x_deg), math.radians(tilt_y_deg))
+        try:
+            return self.move_to(target, speed)
+        finally:
+            self._tilt = (0.0, 0.0)
+
+    def tool_matrix(self) -> list[list[float]]:
+        """4x4 tool_to_base (metres), full orientation, as JakaArm.tool_matrix."""
+        st = p.getLinkState(
+            self.body, self.tcp_link, computeForwardKinematics=True, physicsClientId=self.cid
+        )
+        T = np.eye(4)
+        T[:3, :3] = np.array(p.getMatrixFromQuaternion(st[5])).reshape(3, 3)
+        T[:3, 3] = st[4]
+        return T.tolist()
 
     def open_gripper(self) -> None:
         self.gripper.open()

@@ -25,6 +25,10 @@ class Rig:
     detector: Detector
     skills: Skills
 
+    @property
+    def arm(self):
+        return self.world.arm
+
     def close(self) -> None:
         self.world.close()
 
