@@ -43,10 +43,17 @@ def _category_words(view: ObjectView) -> set[str]:
 def ground(phrase: str, obs: Observation, exclude: tuple[str, ...] = ()) -> ObjectView:
     """The one object `phrase` names; GroundingError when none or several fit."""
     want = normalise(phrase)
-    if not want:
+    if not want or want in ("the", "a", "an", "it", "this", "that"):
         raise GroundingError("no object named")
     objs = [o for o in obs.objects if o.name not in exclude]
     exact = [o for o in objs if want in names_for(o)]
+    if not exact and want.endswith("s") and len(want) > 3:  # 'apples': one of them, or which?
+        singular = (
+            want[:-2]
+            if want.endswith("es") and want[:-2] and any(want[:-2] in names_for(o) for o in objs)
+            else want[:-1]
+        )
+        exact = [o for o in objs if singular in names_for(o)]
     if len(exact) > 1:  # 'white plate' names the white plate, not also the plain (white) plate
         by_label = [o for o in exact if normalise(o.label) == want]
         exact = by_label or exact

@@ -104,7 +104,7 @@ class Robotiq2F85:
             self._attached = None
         self._held_body = None
         self._drive(OPEN, force=50)
-        for _ in range(90):
+        for _ in range(130):  # 0.79 rad at 2 rad/s is ~95 steps at 240 Hz
             self._step()
             if self.angle() < 0.02:
                 break

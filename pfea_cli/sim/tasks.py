@@ -6,6 +6,7 @@ The paper suite lives in tasks.toml; users load their own with the same format
 
 from __future__ import annotations
 
+import re
 import tomllib
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -39,11 +40,18 @@ class Task:
     replace: dict[str, str] = field(default_factory=dict)
 
 
-def _line_of(text: str, needle: str) -> int:
+def _task_lines(text: str) -> list[int]:
+    """Per [[task]] table, in order: the line of its `id = ...` (else of its header)."""
+    out: list[int] = []
     for i, line in enumerate(text.splitlines(), 1):
-        if needle in line:
-            return i
-    return 0
+        stripped = line.strip()
+        if stripped == "[[task]]":
+            out.append(-i)  # header; replaced by the id line when one follows
+        elif out and out[-1] < 0 and re.match(r"id\s*=", stripped):
+            out[-1] = i
+        elif stripped.startswith("[") and out and out[-1] < 0:
+            out[-1] = -out[-1]
+    return [abs(n) for n in out]
 
 
 def parse_tasks(text: str, source: str = "<tasks>") -> list[Task]:
@@ -55,9 +63,10 @@ def parse_tasks(text: str, source: str = "<tasks>") -> list[Task]:
     if not isinstance(raw_tasks, list) or not raw_tasks:
         raise TaskError(f"{source}: no [[task]] tables found")
     tasks, seen = [], set()
+    lines = _task_lines(text)
     for n, raw in enumerate(raw_tasks, 1):
         tid = str(raw.get("id", f"task{n}"))
-        where = f"{source}:{_line_of(text, tid) or '?'}: task '{tid}'"
+        where = f"{source}:{lines[n - 1] if n <= len(lines) else '?'}: task '{tid}'"
         unknown = set(raw) - _FIELDS
         if unknown:
             raise TaskError(
