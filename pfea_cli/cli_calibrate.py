@@ -31,6 +31,7 @@ def register(app: typer.Typer) -> None:
         cfg = cli_common.load_config()
         spec = BoardSpec()
         targets = cal.poses(n_poses)
+        error: tuple[float, float] | None = None
         if sim:
             from pfea_cli.sim.board import HeldBoard
             from pfea_cli.sim.world import World
@@ -43,10 +44,9 @@ def register(app: typer.Typer) -> None:
                     )
                 except CalibrationError as exc:
                     raise UserError(str(exc)) from None
-                err_mm, err_deg = cal.pose_error(run.result.transform, world.camera.cam_to_world)
+                error = cal.pose_error(run.result.transform, world.camera.cam_to_world)
         else:
             run = _calibrate_real(cfg, spec, targets, yes)
-            err_mm = err_deg = None
         save_extrinsics(out, run.result)
         r = run.result
         console.print(
@@ -54,7 +54,8 @@ def register(app: typer.Typer) -> None:
             f"{r.translation_error_mm:.2f} mm / {r.rotation_error_deg:.3f} deg; wrote {out}",
             highlight=False,
         )
-        if err_mm is not None and err_deg is not None:
+        if error is not None:
+            err_mm, err_deg = error
             ok = err_mm <= TOLERANCE_MM and err_deg <= TOLERANCE_DEG
             console.print(
                 f"vs the sim camera's true pose: {err_mm:.2f} mm, {err_deg:.3f} deg "
