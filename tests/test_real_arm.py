@@ -178,3 +178,25 @@ def test_frames_directory_round_trip(tmp_path: Path) -> None:
 def test_jaka_settings_default_to_the_real_ports() -> None:
     s = JakaSettings()
     assert (s.command_port, s.state_port) == (10001, 10000)
+
+
+def test_twin_rebuilds_the_perceived_scene_and_proxies_unknown_objects() -> None:
+    from dataclasses import replace as dc_replace
+
+    from pfea_cli.agent.dry_run import twin_world
+    from pfea_cli.messages import Observation
+    from pfea_cli.sim.rig import make_rig
+
+    with make_rig(Config(), 11, 2) as rig:
+        seen = rig.detector.observe()
+    stapler = next(v for v in seen.objects if v.name == "stapler")
+    odd = dc_replace(stapler, name="yellow_object_1", label="yellow object", category="object")
+    others = tuple(v for v in seen.objects if v.name != "stapler")
+    world, proxies = twin_world(Config(), Observation(objects=(*others, odd)))
+    with world:
+        assert proxies == ["yellow object"]
+        twin = {v.name: v for v in world.true_views()}
+        for v in others:
+            assert math.dist(twin[v.name].position[:2], v.position[:2]) < 0.02, v.name
+        assert twin["yellow_object_1"].label == "yellow object"
+        assert math.dist(twin["yellow_object_1"].position[:2], stapler.position[:2]) < 0.02

@@ -38,17 +38,39 @@ def _entry_for(view: ObjectView) -> catalog.Entry | None:
     return None
 
 
+PROXY_RGB = (0.5, 0.5, 0.5)
+
+
+def _proxy(view: ObjectView) -> catalog.Entry:
+    """A stand-in for an object the catalog does not know (an open-vocabulary or tabletop-seg
+    label): a box, or a tray for a container, of the perceived size."""
+    lo, hi = view.aabb_min, view.aabb_max
+    ax, ay, h = (max(hi[i] - lo[i], 0.01) for i in range(3))
+    size = [max(ax, ay), min(ax, ay), h]
+    return catalog.Entry(
+        name=view.name,
+        label=view.label,
+        category=view.category,
+        color=view.color,
+        shape="tray" if view.is_container else "box",
+        rgb=PROXY_RGB,
+        dims={"size": size, "wall": 0.01},
+        container=view.is_container,
+    )
+
+
 def twin_world(cfg: Config, obs: Observation) -> tuple[World, list[str]]:
-    """A World holding the catalog objects seen in `obs` where they were seen; and the labels
-    of objects it could not reproduce (not in the catalog)."""
+    """A World holding the objects seen in `obs` where they were seen (catalog entries, or boxes
+    of the perceived size for what the catalog does not know); and the labels of the proxies."""
     world = World(replace(cfg, "sim", gui=False), gui=False)
     missing = []
     try:
         for v in obs.objects:
             e = _entry_for(v)
-            if e is None or e.fixture:
-                if e is None:
-                    missing.append(v.label)
+            if e is None:
+                missing.append(v.label)
+                e = _proxy(v)
+            if e.fixture:
                 continue
             fx, fy = e.footprint_m
             # Perception reports the footprint's long axis; the catalog's long side is x or y.
@@ -102,7 +124,7 @@ class DryRun:
         try:
             if missing:
                 self.report(
-                    f"dry run: not in the catalog, left out of the twin: {', '.join(missing)}"
+                    f"dry run: not in the catalog, boxes of the seen size: {', '.join(missing)}"
                 )
             twin_cfg = replace(self.cfg, "perception", engine="sim-mask")
             detector = make_detector(twin_cfg, world)
