@@ -200,3 +200,36 @@ def test_twin_rebuilds_the_perceived_scene_and_proxies_unknown_objects() -> None
             assert math.dist(twin[v.name].position[:2], v.position[:2]) < 0.02, v.name
         assert twin["yellow_object_1"].label == "yellow object"
         assert math.dist(twin["yellow_object_1"].position[:2], stapler.position[:2]) < 0.02
+
+
+def test_calibration_flow_through_the_jaka_protocol_recovers_the_camera() -> None:
+    """The real-arm calibration path (JakaArm.move_tilted / tool_matrix over TCP) on the
+    emulator backed by the simulator, the board held by the simulated gripper."""
+    from pfea_cli.perception import calibrate as cal
+    from pfea_cli.perception.handeye import BoardSpec
+    from pfea_cli.robots.jaka import JakaArm
+    from pfea_cli.sim.board import HeldBoard
+
+    cfg = Config()
+    world = World(cfg)
+    backend = SimBackedArm(world, cfg.jaka, None)
+    try:
+        with JakaEmulator(command_port=0, state_port=-1, arm=backend) as emu:
+            board = HeldBoard(world, BoardSpec())
+
+            def capture() -> np.ndarray:
+                with backend.sim_lock:
+                    return board.capture()
+
+            jaka = JakaSettings(
+                host="127.0.0.1", command_port=emu.command_port, poll_interval_s=0.01
+            )
+            with JakaArm(cfg.arm, jaka) as arm:
+                run = cal.collect(arm, capture, world.camera.intrinsics, BoardSpec(), cal.poses())
+            tilted = [r for r in emu.requests if r.get("cmdName") == "moveL"]
+            assert any(abs(r["cartPosition"][4]) > 10 for r in tilted)  # ry: really tilted
+        mm, deg = cal.pose_error(run.result.transform, world.camera.cam_to_world)
+        assert run.detected >= 12 and mm < 5.0 and deg < 1.0
+    finally:
+        backend.halt()
+        world.close()

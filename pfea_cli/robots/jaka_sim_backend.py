@@ -32,9 +32,9 @@ from pfea_cli.sim.world import World
 
 log = logging.getLogger(__name__)
 
-INPOS_SNAP_M = 0.004
-"""The stand-in tracks to about a millimetre; within this of the goal it reports the goal (a real
-controller's own in-position tolerance is finer than the client's)."""
+BLOCKED_M = 0.003
+"""A move that ends further than this from its goal was blocked (the arm pushed into something):
+reported as a protective stop, as a real controller's collision detection would."""
 
 
 def _wrap(deg: float) -> float:
@@ -114,8 +114,10 @@ class SimBackedArm(EmulatedArm):
                 timer.cancel()
             arm.clear_stop()
             cart = self._sim_cart()
-            if math.dist(cart[:3], goal[:3]) <= INPOS_SNAP_M * 1000.0 and not self.move_error:
-                cart = list(goal)
+            short_mm = math.dist(cart[:3], goal[:3])
+            if short_mm > BLOCKED_M * 1000.0 and not self.move_error:
+                self.move_error = f"the simulated arm stopped {short_mm:.0f} mm short of the goal"
+                self.protective_stop = True
             self._cart = cart
             self.publish_frame()
 
