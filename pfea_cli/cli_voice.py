@@ -67,7 +67,7 @@ def _user_errors(*kinds: type[BaseException]) -> Iterator[None]:
 _stdout_to_stderr = cli_common.quiet_stdout
 
 
-def _agent(cfg: config_mod.Config, scene: int, seed: int) -> Any:
+def _agent(cfg: config_mod.Config, scene: int, seed: int, frames: str = "") -> Any:
     with _stdout_to_stderr():
         try:
             from pfea_cli.agent import session
@@ -76,8 +76,22 @@ def _agent(cfg: config_mod.Config, scene: int, seed: int) -> Any:
                 f"the agent is not available ({exc}); `pfea say` and `pfea devices` work without it"
             ) from None
         expected = getattr(session, "SessionError", ())
+        rig = None
+        if cfg.arm.kind == "jaka":  # a real arm: "stop" reaches JakaArm.stop via the session
+            from pfea_cli.agent.real_rig import RigError, make_real_rig
+
+            try:
+                rig = make_real_rig(cfg, frames or None)
+            except RigError as exc:
+                raise cli_common.UserError(escape(str(exc))) from None
         try:
-            return session.AgentSession(cfg, scene=scene, seed=seed)
+            return session.AgentSession(
+                cfg,
+                scene=scene,
+                seed=seed,
+                rig=rig,
+                dry_run=rig is not None and cfg.arm.require_dry_run,
+            )
         except expected as exc:  # one line naming the fix (unknown brain, missing key ...)
             raise cli_common.UserError(escape(str(exc))) from None
 
@@ -156,6 +170,9 @@ def register(app: typer.Typer) -> None:
         voice: str = typer.Option("", "--voice", help="voices/NAME.toml"),
         wav: Path = typer.Option(None, "--wav", help="listen to a WAV in real time, not the mic"),
         out: Path = typer.Option(None, "--out", help="write what pfea says to a WAV"),
+        frames: str = typer.Option(
+            "", "--frames", help="[arm] kind = jaka: camera frames from DIR (else a RealSense)"
+        ),
     ) -> None:
         """Run the voice daemon until `pfea shutdown`, Ctrl-C or SIGTERM."""
         from pfea_cli.audio.capture import MicSource, WavSource
@@ -171,7 +188,10 @@ def register(app: typer.Typer) -> None:
                 transcriber = build_transcriber(cfg.asr)
                 speaker = open_speaker(cfg.tts.voice, cfg.tts)
             handler = _agent(
-                cfg, cfg.daemon.scene if scene < 0 else scene, cfg.daemon.seed if seed < 0 else seed
+                cfg,
+                cfg.daemon.scene if scene < 0 else scene,
+                cfg.daemon.seed if seed < 0 else seed,
+                frames,
             )
             source = (
                 WavSource(wav, cfg.audio.rate, cfg.audio.chunk_s, speed=1.0, tail_s=3.0)

@@ -16,8 +16,6 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from pfea_cli.agent.real_rig import make_real_rig
-from pfea_cli.agent.session import AgentSession
 from pfea_cli.cli import app
 from pfea_cli.config import Config, JakaSettings, load, replace
 from pfea_cli.perception.camera import Intrinsics
@@ -109,23 +107,28 @@ def test_a_failed_dry_run_never_moves_the_real_arm(bench: Bench) -> None:
 
 
 def test_stop_through_the_session_halts_a_jaka_move(bench: Bench) -> None:
+    """What `pfea listen` does with [arm] kind = "jaka": a session over the real rig (dry run
+    first); a spoken "stop" / `pfea stop` calls session.stop() while the arm moves."""
+    from pfea_cli.cli_voice import _agent
+
     cfg = replace(load(bench.config), "camera", extrinsics_file=str(bench.calibration))
-    rig = make_real_rig(cfg, str(bench.frames))
-    session = AgentSession(cfg, 11, rig=rig, dry_run=False)
+    cfg = replace(cfg, "arm", kind="jaka")
+    session = _agent(cfg, 11, 0, str(bench.frames))
+    assert session.gate is not None  # require_dry_run
     out: dict = {}
     worker = threading.Thread(
-        target=lambda: out.setdefault("r", session.run("Put the stapler in the box"))
+        target=lambda: out.setdefault("ok", session.handle("Put the stapler in the box", print))
     )
     with session:
         worker.start()
-        deadline = time.monotonic() + 20
+        deadline = time.monotonic() + 30
         while not bench.backend.moving and time.monotonic() < deadline:
             time.sleep(0.001)
         assert bench.backend.moving, "no move started"
         session.stop()
         worker.join(timeout=20)
         assert not worker.is_alive()
-    assert not out["r"].success
+    assert out["ok"] is False
     names = [r.get("cmdName") for r in bench.emu.requests]
     assert "stop_program" in names
     assert "stopped by request" in bench.backend.move_error
