@@ -72,15 +72,15 @@ def bench(tmp_path: Path) -> Iterator[Bench]:
         backend.world.close()
 
 
-def test_run_on_the_emulated_jaka_puts_the_clip_in_the_box(bench: Bench) -> None:
-    code, out, seconds = bench.run(
-        "Put the iron clip into the box", "--calibration", str(bench.calibration)
-    )
+@pytest.mark.parametrize("tid", ["r01", "r02"])
+def test_run_on_the_emulated_jaka_puts_it_in_the_box(bench: Bench, tid: str) -> None:
+    task = get_task(tid)  # the clip, the stapler
+    code, out, seconds = bench.run(task.instruction, "--calibration", str(bench.calibration))
     assert code == 0, out
     assert "dry run" in out and "now on the real arm" in out  # require_dry_run is the default
     assert bench.sent("moveL") and bench.sent("set_digital_output")
     with bench.backend.sim_lock:
-        assert goals.check(bench.backend.world.true_views(), get_task("r01").goal) == []
+        assert goals.check(bench.backend.world.true_views(), task.goal) == []
     assert seconds < 60
 
 
