@@ -232,7 +232,38 @@ class AsrSettings:
     """'auto', 'en', 'zh', ..."""
     beam_size: int = 1
     bias_with_scene: bool = True
-    """Pass the visible objects' names to the engine (prompt / post-correction)."""
+    """Pass the scene's vocabulary (visible objects, their categories and colours, containers,
+    command verbs) to the engine: Whisper's initial prompt and hotwords, SenseVoice's
+    post-correction of the transcript."""
+    hotwords: bool = True
+    """faster-whisper: also pass the visible objects' names as `hotwords` (with bias_with_scene,
+    where the installed faster-whisper supports them)."""
+    drop_no_speech_prob: float = 0.6
+    """Whisper: text whose no-speech probability (0..1) is above this while its average
+    log-probability is below drop_logprob is noise, and is dropped (no command runs)."""
+    drop_logprob: float = -1.0
+    """Whisper: average token log-probability (natural log, <= 0) below which text that Whisper
+    itself thinks may not be speech (drop_no_speech_prob) is dropped."""
+    drop_compression_ratio: float = 2.4
+    """Whisper: text compressing better than this (gzip ratio; repeated phrases) is a
+    hallucination, and is dropped."""
+    ignore_phrases: tuple[str, ...] = (
+        "thank you",
+        "thanks for watching",
+        "thank you for watching",
+        "you",
+        "bye",
+        "so",
+        "subtitles by the amara org community",
+    )
+    """Whole transcripts Whisper makes up on silence and noise (compared without case and
+    punctuation); dropped, never run as commands."""
+    nonspeech_events: tuple[str, ...] = ("BGM", "Applause", "Laughter", "Cry", "Sneeze", "Cough")
+    """SenseVoice: audio-event tags that mean the sound was not a spoken command (dropped, like
+    its 'nospeech' language tag)."""
+    confirm_logprob: float = -1.2
+    """Whisper: a command whose average token log-probability (natural log, <= 0) is below
+    this is asked back ("Did you mean: ...?") before anything moves; -1e9 never asks."""
     device: str = "cpu"
     """'cpu' or 'cuda' (faster-whisper, sensevoice)."""
     compute_type: str = "int8"
@@ -273,6 +304,9 @@ class DaemonSettings:
     """A transcript made only of these (plus filler like 'now', 'please') halts the arm."""
     socket_timeout_s: float = 5.0
     """Control socket clients wait this long for the daemon's reply, seconds."""
+    ask_timeout_s: float = 8.0
+    """Seconds pfea waits for the answer to a spoken question (counted from the end of the
+    question; longer while an answer is being spoken); no answer cancels and nothing moves."""
 
 
 @dataclass(frozen=True)

@@ -5,11 +5,18 @@
 The audio loop never waits for the arm: commands run on a worker thread, replies are spoken from
 a queue, and the microphone keeps being read, so a spoken "stop" reaches `handler.stop()` while
 the arm moves. Any single failure is spoken and logged, and the loop goes on listening.
+
+Before a transcript becomes a command it passes the confidence gate (speech/gate.py): noise and
+made-up text are dropped, an unsure transcript is asked back ("Did you mean: ...?"). Questions
+(that one, and the agent's own "Which plate?") are spoken, and the next utterance is the answer;
+no answer within `[daemon] ask_timeout_s` cancels, and nothing moves.
 """
 
 from __future__ import annotations
 
+import inspect
 import logging
+import queue
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -23,6 +30,7 @@ from pfea_cli.audio.playback import Sink
 from pfea_cli.config import Config
 from pfea_cli.control import ControlServer
 from pfea_cli.messages import Transcript, Utterance
+from pfea_cli.speech import gate
 from pfea_cli.speech.asr import Transcriber
 from pfea_cli.speech.tts import Speaker, SpeechQueue
 
@@ -47,12 +55,16 @@ FILLER = {
     "everything",
     "all",
 }
+YES = frozenset({"yes", "yeah", "yep", "yup", "sure", "ok", "okay", "correct", "right", "exactly"})
+NO = frozenset({"no", "nope", "nah", "cancel", "never", "mind", "wrong", "not"})
+Ask = Callable[[str], "str | None"]
 
 
 class CommandHandler(Protocol):
-    def handle(self, text: str, report: Callable[[str], None]) -> bool:
+    def handle(self, text: str, report: Callable[[str], None], ask: Ask | None = None) -> bool:
         """Carry out one instruction; call report(one-line message) for each step and the
-        summary; return whether it succeeded."""
+        summary; call ask(question) for an answer (None: none came, cancel without moving);
+        return whether it succeeded. Handlers without `ask` are called without it."""
 
     def stop(self) -> None:
         """Halt the current motion now (called from another thread)."""
@@ -69,13 +81,32 @@ def is_stop(text: str, stop_words: Sequence[str]) -> bool:
     return bool(ws) and any(w in stops for w in ws) and all(w in stops or w in FILLER for w in ws)
 
 
-def usable(t: Transcript) -> bool:
-    """Whisper hallucinates short phrases on noise; drop what it itself thinks is not speech."""
-    if not t.text.strip():
+def read_answer(text: str | None) -> tuple[str, str]:
+    """An answer to "Did you mean: ...?": ('yes', ''), ('no', ''), or ('other', the command in
+    it: 'no, put the pear on the plate' -> 'put the pear on the plate')."""
+    ws = words(text or "")
+    if not ws:
+        return "no", ""
+    filler = FILLER | {"please", "i", "did", "do", "meant", "mean", "said", "sir", "thanks"}
+    if all(w in YES or w in filler for w in ws) and any(w in YES for w in ws):
+        return "yes", ""
+    if all(w in NO or w in filler for w in ws) and any(w in NO for w in ws):
+        return "no", ""
+    rest = (text or "").strip()
+    while True:  # 'No, I said put ...', 'Yes. Put ...': the command after the yes/no
+        head = rest.split(None, 1)
+        if len(head) == 2 and words(head[0]) and words(head[0])[0] in YES | NO | {"i", "said"}:
+            rest = head[1].lstrip(" ,.!")
+            continue
+        return "other", rest
+
+
+def _takes_ask(handler: Any) -> bool:
+    try:
+        params = inspect.signature(handler.handle).parameters
+    except (TypeError, ValueError):
         return False
-    if t.no_speech_prob is not None and t.avg_logprob is not None:
-        return not (t.no_speech_prob > 0.6 and t.avg_logprob < -1.0)
-    return True
+    return "ask" in params or any(p.kind is p.VAR_KEYWORD for p in params.values())
 
 
 @dataclass
@@ -90,6 +121,8 @@ class Status:
     command: str = ""
     """Command being (or last) carried out."""
     last_reply: str = ""
+    question: str = ""
+    """The question waiting for an answer; empty when none."""
     utterances: int = 0
     commands: int = 0
     errors: int = 0
@@ -135,8 +168,14 @@ class Daemon:
         self._thinking = False
         self._worker: threading.Thread | None = None
         self._reply_clock: float | None = None
+        self._answers: queue.Queue[str | None] | None = None
+        """Set while a question waits: the next thing heard (or typed) goes here."""
+        self._source_done = threading.Event()
+        self._takes_ask = _takes_ask(handler)
         self.transcripts: list[Transcript] = []
+        self.judgements: list[gate.Judgement] = []
         self.replies: list[str] = []
+        self.questions: list[str] = []
         self.results: list[bool] = []
         self.speech = SpeechQueue(speaker, sink, self._on_speaking, self._on_speech_error)
         self.control = ControlServer(socket_path, self.dispatch) if socket_path else None
@@ -217,14 +256,18 @@ class Daemon:
         if message.strip() and self.cfg.tts.speak_steps:
             self.speech.say(message)
 
-    def submit(self, text: str, origin: str = "voice") -> dict[str, Any]:
-        """A command heard or typed (`pfea send`): stop words halt, else it runs on the worker."""
+    def submit(self, text: str, origin: str = "voice", confirm: bool = False) -> dict[str, Any]:
+        """A command heard or typed (`pfea send`): stop words halt, an answer to a waiting
+        question goes to it, else it runs on the worker (`confirm`: asked back first)."""
         text = text.strip()
         if not text:
             return {"accepted": False, "reason": "empty command"}
         if is_stop(text, self.cfg.daemon.stop_words):
             self.stop_motion(origin)
+            self._answer(None)
             return {"accepted": True, "stopped": True}
+        if self._answer(text):
+            return {"accepted": True, "answer": True}
         if not self._busy.acquire(blocking=False):
             busy = self.status.command
             self.speech.say(f"I'm still busy with: {busy}. Say stop to halt.")
@@ -234,17 +277,93 @@ class Daemon:
             self.status.commands += 1
         log.info("command (%s): %s", origin, text)
         self._worker = threading.Thread(
-            target=self._run_command, args=(text,), name="pfea-command", daemon=True
+            target=self._run_command, args=(text, confirm), name="pfea-command", daemon=True
         )
         self._worker.start()
         return {"accepted": True}
 
-    def _run_command(self, text: str) -> None:
+    # -- questions -------------------------------------------------------------------------------
+
+    def _answer(self, text: str | None) -> bool:
+        """Hand `text` to the question waiting for it; False when none waits."""
+        with self._lock:
+            answers = self._answers
+        if answers is None:
+            return False
+        answers.put(text)
+        return True
+
+    def _hearing(self) -> bool:
+        return self._thinking or self.endpointer.state in (State.SPEAKING, State.TRAILING)
+
+    def ask(self, question: str) -> str | None:
+        """Speak `question` and return the next utterance's transcript (what the handler and the
+        low-confidence check call, from the worker thread). None when nothing was said within
+        `[daemon] ask_timeout_s` of the question's end, or the audio ended: cancel, don't move."""
+        answers: queue.Queue[str | None] = queue.Queue()
+        self.questions.append(question)
+        log.info("asking: %s", question)
+        # Queued before the answer slot opens: replay reads on once both are true, and the
+        # echo gate must already be holding for the question when the answer's audio comes.
+        self.speech.say(question)
+        with self._lock:
+            self._answers = answers
+        self._note(question=question, last_reply=question)
+        try:
+            self.speech.wait(self.cfg.tts.timeout_s)  # the clock starts once it has been said
+            deadline = time.monotonic() + self.cfg.daemon.ask_timeout_s
+            while True:
+                try:
+                    answer = answers.get(timeout=0.05)
+                    log.info("answer: %r", answer)
+                    return answer
+                except queue.Empty:
+                    pass
+                if self._shutdown.is_set() or (self._source_done.is_set() and not self._thinking):
+                    break
+                if time.monotonic() >= deadline and not self._hearing():
+                    break
+            try:
+                return answers.get_nowait()
+            except queue.Empty:
+                log.info("no answer within %.1f s; cancelled", self.cfg.daemon.ask_timeout_s)
+                return None
+        finally:
+            with self._lock:
+                self._answers = None
+            self._note(question="")
+
+    def _confirmed(self, text: str) -> str | None:
+        """Ask back an unsure transcript: the command to run, or None (no, or no answer)."""
+        said = text.rstrip(".?! ")
+        said = said[:1].lower() + said[1:] if said[:2] != "I " else said
+        kind, rest = read_answer(self.ask(f"Did you mean: {said}?"))
+        if kind == "yes":
+            return text
+        if kind == "other" and rest:
+            return rest
+        return None
+
+    def _run_command(self, text: str, confirm: bool = False) -> None:
         t0 = time.perf_counter()
         try:
             self._publish(force=True)
+            if confirm:
+                confirmed = self._confirmed(text)
+                if confirmed is None:
+                    self.report("Cancelled; nothing moved.")
+                    self.results.append(False)
+                    return
+                if confirmed != text:
+                    log.info("corrected command: %s", confirmed)
+                    with self._lock:
+                        self.status.command = confirmed
+                text = confirmed
             first = len(self.replies)
-            ok = self.handler.handle(text, self.report)
+            if self._takes_ask:
+                ok = self.handler.handle(text, self.report, ask=self.ask)
+            else:
+                ok = self.handler.handle(text, self.report)
             self.results.append(bool(ok))
             if not self.cfg.tts.speak_steps and len(self.replies) > first:
                 self.speech.say(self.replies[-1])
@@ -280,7 +399,7 @@ class Daemon:
             self._publish()
             with self._lock:
                 return {"status": self.status.to_dict()}
-        if cmd == "send":
+        if cmd == "send":  # a typed command, or the answer to a waiting question
             text = msg.get("text")
             if not isinstance(text, str) or not text.strip():
                 raise ValueError('send needs {"text": "..."}')
@@ -320,15 +439,31 @@ class Daemon:
             self.status.utterances += 1
             self.status.latency_s["transcribe"] = round(took, 3)
         self.transcripts.append(t)
+        verdict = gate.judge(t, self.cfg.asr)
+        self.judgements.append(verdict)
         self._note(heard=t.text)
-        if not usable(t):
-            log.info("ignored (no speech): %r", t.text)
+        if verdict.action == gate.DROP:
+            log.info("ignored (%s): %r", verdict.reason, t.text)
             return
         if not self._busy.locked():
             self._reply_clock = endpoint_clock
-        self.submit(t.text, origin="voice")
+        # An answer is taken as heard: asking back the answer to a question helps nobody.
+        unsure = verdict.action == gate.CONFIRM and self._answers is None
+        if unsure:
+            log.info("asking back (%s): %r", verdict.reason, t.text)
+        self.submit(t.text, origin="voice", confirm=unsure)
         if self.sequential:
-            self.wait_idle(timeout_s=600.0)
+            self._wait_turn(timeout_s=600.0)
+
+    def _wait_turn(self, timeout_s: float) -> None:
+        """Replay: let the command and its replies finish before reading on, or, when it asks a
+        question, until the question has been said (the next utterance is the answer)."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            if self._answers is not None and self.speech.wait(0.05):
+                return
+            if self.wait_idle(timeout_s=0.05):
+                return
 
     def run(self, exit_at_end: bool = True) -> Status:
         """Listen until shutdown() (or, with `exit_at_end`, until the source runs out and every
@@ -346,9 +481,11 @@ class Daemon:
                 tail = self.endpointer.flush()
                 if tail is not None:
                     self.hear(tail)
+                self._source_done.set()  # nothing more will be heard: questions get no answer
                 if not exit_at_end:
                     self._shutdown.wait()
         finally:
+            self._source_done.set()
             self._finish()
         return self.status
 

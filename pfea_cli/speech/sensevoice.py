@@ -18,6 +18,7 @@ from pathlib import Path
 
 from pfea_cli.config import AsrSettings
 from pfea_cli.messages import Transcript, Utterance
+from pfea_cli.speech import bias
 from pfea_cli.speech.asr import AsrError
 
 log = logging.getLogger(__name__)
@@ -127,7 +128,7 @@ class SenseVoiceTranscriber:
         self.last_raw = ""
 
     def transcribe(self, utterance: Utterance, hints: Sequence[str] = ()) -> Transcript:
-        # SenseVoice has no prompt input; hints are for engines that do.
+        # SenseVoice takes no prompt: the hints correct its transcript afterwards instead.
         if utterance.rate != 16000:
             raise AsrError(f"SenseVoice needs 16 kHz audio, got {utterance.rate} Hz")
         t0 = time.perf_counter()
@@ -149,6 +150,10 @@ class SenseVoiceTranscriber:
         self.last_raw = raw
         lang, emo, event = read_tags(raw)
         text = "".join(c for c in self._post(raw) if c not in EMOJI).strip()
+        if hints:
+            text, fixes = bias.post_correct(text, bias.Vocabulary.from_labels(hints))
+            for heard, taken in fixes:
+                log.info("post-correction: heard %r, taking %r (visible)", heard, taken)
         return Transcript(
             text=text,
             engine=self.name,

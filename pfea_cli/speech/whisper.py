@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib.util
+import inspect
 import logging
 import os
 import shutil
@@ -21,6 +22,7 @@ from pathlib import Path
 
 from pfea_cli.config import AsrSettings
 from pfea_cli.messages import Transcript, Utterance
+from pfea_cli.speech import bias
 from pfea_cli.speech.asr import AsrError
 
 log = logging.getLogger(__name__)
@@ -143,6 +145,8 @@ class WhisperTranscriber:
             raise AsrError(f"cannot load Whisper from {self.model_dir}: {exc}") from None
         log.info("loaded Whisper %s in %.2f s", self.model_dir, time.perf_counter() - t0)
         self.english_only = not self.model.model.is_multilingual
+        # hotwords arrived in faster-whisper 1.0.2; older installs get the prompt alone
+        self.has_hotwords = "hotwords" in inspect.signature(self.model.transcribe).parameters
 
     def transcribe(self, utterance: Utterance, hints: Sequence[str] = ()) -> Transcript:
         if utterance.rate != 16000:
@@ -151,14 +155,18 @@ class WhisperTranscriber:
             )
         lang = self.settings.language
         language = "en" if self.english_only else (None if lang in ("", "auto") else lang)
-        prompt = ("Objects: " + ", ".join(hints) + ".") if hints else None
+        vocab = bias.Vocabulary.from_labels(hints)
+        extra = {}
+        if vocab and self.settings.hotwords and self.has_hotwords:
+            extra["hotwords"] = bias.hotwords(vocab)
         t0 = time.perf_counter()
         try:
             segments, info = self.model.transcribe(
                 utterance.samples,
                 language=language,
                 beam_size=self.settings.beam_size,
-                initial_prompt=prompt,
+                initial_prompt=bias.whisper_prompt(vocab) or None,
+                **extra,
                 # no sampling fallback: the same audio always gives the same command
                 temperature=0.0,
                 condition_on_previous_text=False,
