@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import typer
 from rich.markup import escape
@@ -28,6 +29,7 @@ def register(app: typer.Typer) -> None:
         ),
         gui: bool = typer.Option(False, "--gui", help="open the PyBullet window"),
         as_json: bool = typer.Option(False, "--json", help="print one JSON object instead of text"),
+        yes: bool = typer.Option(False, "--yes", help="accept pfea's first reading instead of asking"),
         arm: str = typer.Option("", "--arm", help="sim | jaka (default: [arm] kind)"),
         host: str = typer.Option("", "--host", help="JAKA controller IP (default: [jaka] host)"),
         port: int = typer.Option(0, "--port", help="JAKA command port (default: [jaka])"),
@@ -108,7 +110,7 @@ def register(app: typer.Typer) -> None:
                     f"[bold]{where}[/bold], brain [bold]{session.brain.name}[/bold]: {instruction}",
                     highlight=False,
                 )
-            result = session.run(instruction)
+            result = session.run(instruction, ask=_asker(yes, as_json))
             problems = session.true_goal_problems(instruction)
         truth_ok = problems is None or not problems
         ok = result.success and truth_ok
@@ -132,3 +134,18 @@ def register(app: typer.Typer) -> None:
                 f"{status} after {len(result.attempts)} attempt(s) ({ms})", highlight=False
             )
         raise typer.Exit(0 if ok else 1)
+
+
+def _asker(yes: bool, as_json: bool):
+    """How `pfea run` answers pfea's questions: --yes, the terminal, or nobody (cancel)."""
+    if yes:
+
+        def accept(question: str) -> str:
+            if not as_json:
+                console.print(f"[cyan]pfea[/cyan] {escape(question)} [dim]yes (--yes)[/dim]")
+            return "yes"
+
+        return accept
+    if as_json or not sys.stdin.isatty():
+        return None
+    return lambda question: console.input(f"[cyan]pfea[/cyan] {escape(question)} ").strip() or None

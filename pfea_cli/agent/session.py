@@ -81,8 +81,17 @@ class AgentSession:
 
             self.gate = DryRun(cfg, self.brain, self.rig, lambda line: self._report(line), fallback)
 
-    def run(self, instruction: str) -> RunResult:
-        return (self.gate or self.loop).run(instruction)
+    def run(self, instruction: str, ask: Callable[[str], str | None] | None = None) -> RunResult:
+        """`ask` puts a question to the user (ambiguity) and returns the answer, or None."""
+        self.loop.ask = ask
+        try:
+            return (self.gate or self.loop).run(instruction)
+        finally:
+            self.loop.ask = None
+
+    def hints(self) -> list[str]:
+        """Labels of what the camera sees now: vocabulary to bias speech recognition with."""
+        return [o.label for o in self.loop.detector.observe().objects]
 
     def true_goal_problems(self, instruction: str) -> list[str] | None:
         """Problems with the simulator's true state for the matching paper task (None: no task)."""
@@ -93,12 +102,14 @@ class AgentSession:
 
     # --- the daemon's CommandHandler protocol ---
 
-    def handle(self, text: str, report: Callable[[str], None]) -> bool:
+    def handle(
+        self, text: str, report: Callable[[str], None], ask: Callable[[str], str | None] | None = None
+    ) -> bool:
         previous = self._report
         self._report = report
         try:
             self.rig.arm.clear_stop()
-            return self.run(text).success
+            return self.run(text, ask=ask).success
         finally:
             self._report = previous
 
