@@ -29,7 +29,7 @@ def register(app: typer.Typer) -> None:
         ),
         gui: bool = typer.Option(False, "--gui", help="open the PyBullet window"),
         as_json: bool = typer.Option(False, "--json", help="print one JSON object instead of text"),
-        yes: bool = typer.Option(False, "--yes", help="accept pfea's first reading instead of asking"),
+        yes: bool = typer.Option(False, "--yes", help="accept the first reading; do not ask"),
         arm: str = typer.Option("", "--arm", help="sim | jaka (default: [arm] kind)"),
         host: str = typer.Option("", "--host", help="JAKA controller IP (default: [jaka] host)"),
         port: int = typer.Option(0, "--port", help="JAKA command port (default: [jaka])"),
