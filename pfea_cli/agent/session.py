@@ -103,7 +103,10 @@ class AgentSession:
     # --- the daemon's CommandHandler protocol ---
 
     def handle(
-        self, text: str, report: Callable[[str], None], ask: Callable[[str], str | None] | None = None
+        self,
+        text: str,
+        report: Callable[[str], None],
+        ask: Callable[[str], str | None] | None = None,
     ) -> bool:
         previous = self._report
         self._report = report
