@@ -13,7 +13,7 @@ from typing import Any
 import typer
 from rich.markup import escape
 
-from pfea_cli import cli_common
+from pfea_cli import cli_asr_bench, cli_common
 from pfea_cli import config as config_mod
 from pfea_cli.audio.capture import AudioError
 from pfea_cli.control import ControlError
@@ -112,6 +112,8 @@ def _cfg_with(cfg: config_mod.Config, device: str, output_device: str, voice: st
 
 
 def register(app: typer.Typer) -> None:
+    cli_asr_bench.register(app)
+
     @app.command()
     def say(
         text: str = typer.Argument(..., help="what to say"),

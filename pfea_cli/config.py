@@ -261,7 +261,7 @@ class AsrSettings:
     nonspeech_events: tuple[str, ...] = ("BGM", "Applause", "Laughter", "Cry", "Sneeze", "Cough")
     """SenseVoice: audio-event tags that mean the sound was not a spoken command (dropped, like
     its 'nospeech' language tag)."""
-    confirm_logprob: float = -1.2
+    confirm_logprob: float = -1.0
     """Whisper: a command whose average token log-probability (natural log, <= 0) is below
     this is asked back ("Did you mean: ...?") before anything moves; -1e9 never asks."""
     device: str = "cpu"
