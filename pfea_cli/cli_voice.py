@@ -277,9 +277,13 @@ def register(app: typer.Typer) -> None:
                     "language": t.language,
                     "audio_s": round(t.audio_s, 3),
                     "compute_s": round(t.compute_s, 3),
+                    "avg_logprob": t.avg_logprob,
+                    "gate": j.action,
+                    "gate_reason": j.reason,
                 }
-                for t in daemon.transcripts
+                for t, j in zip(daemon.transcripts, daemon.judgements)
             ],
+            "questions": daemon.questions,
             "replies": daemon.replies,
             "results": daemon.results,
             "success": bool(daemon.results) and all(daemon.results),
@@ -289,8 +293,11 @@ def register(app: typer.Typer) -> None:
         if as_json:
             console.print_json(json.dumps(result))
         else:
-            for t in daemon.transcripts:
-                console.print(f"heard: [italic]{t.text}[/italic]")
+            for t, j in zip(daemon.transcripts, daemon.judgements):
+                why = f" [dim]({j.action}: {escape(j.reason)})[/dim]" if j.reason else ""
+                console.print(f"heard: [italic]{escape(t.text)}[/italic]{why}")
+            for q in daemon.questions:
+                console.print(f"asked: {escape(q)}")
             for r in daemon.replies:
                 console.print(f"said:  {r}")
             console.print(f"{'success' if result['success'] else 'not done'}; replies in {out}")
