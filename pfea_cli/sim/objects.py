@@ -162,6 +162,68 @@ def _compound(cid: int, parts: list[tuple], rgba: list[float], mass: float, pos,
     )
 
 
+def _mesh(
+    cid: int, verts: list, idx: list, norms: list, rgba: list[float], uvs=None
+) -> tuple[int, int]:
+    col = p.createCollisionShape(p.GEOM_MESH, vertices=verts, physicsClientId=cid)
+    extra = {"uvs": uvs} if uvs is not None else {"rgbaColor": rgba}
+    vis = p.createVisualShape(
+        p.GEOM_MESH, vertices=verts, indices=idx, normals=norms, physicsClientId=cid, **extra
+    )
+    return col, vis
+
+
+def _box(cid: int, d: dict, rgba: list[float], entry: Entry) -> tuple[int, int]:
+    half = [v / 2 for v in d["size"]]
+    if entry.letter:  # textured: a mesh with UVs (GEOM_BOX would show a corner of the texture)
+        verts, idx, norms, uvs = _cube_mesh(half)
+        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)
+        return col, _mesh(cid, verts, idx, norms, rgba, uvs)[1]
+    col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)
+    vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=cid)
+    return col, vis
+
+
+def _prism(cid: int, d: dict, rgba: list[float], entry: Entry) -> tuple[int, int]:
+    return _mesh(cid, *_prism_mesh(d["sides"], d["radius"], d["height"]), rgba)
+
+
+def _ellipsoid(cid: int, d: dict, rgba: list[float], entry: Entry) -> tuple[int, int]:
+    return _mesh(cid, *_ellipsoid_mesh(*d["size"]), rgba)
+
+
+def _round(geom: int, lie: bool) -> object:
+    def make(cid: int, d: dict, rgba: list[float], entry: Entry) -> tuple[int, int]:
+        r = d["radius"]
+        length = d["length"] if geom == p.GEOM_CAPSULE else d.get("height", 0.0)
+        frame = p.getQuaternionFromEuler((0, math.pi / 2, 0)) if lie else (0, 0, 0, 1)
+        col = p.createCollisionShape(
+            geom, radius=r, height=length, collisionFrameOrientation=frame, physicsClientId=cid
+        )
+        vis = p.createVisualShape(
+            geom,
+            radius=r,
+            length=length,
+            visualFrameOrientation=frame,
+            rgbaColor=rgba,
+            physicsClientId=cid,
+        )
+        return col, vis
+
+    return make
+
+
+_PRIMITIVES = {
+    "box": _box,
+    "prism": _prism,
+    "ellipsoid": _ellipsoid,
+    "cylinder": _round(p.GEOM_CYLINDER, lie=False),
+    "sphere": _round(p.GEOM_SPHERE, lie=False),
+    "capsule": _round(p.GEOM_CAPSULE, lie=True),  # lies along x
+}
+"""Shapes that are one collision + one visual shape: name -> (cid, dims, rgba, entry) -> ids."""
+
+
 def base_height(entry: Entry) -> float:
     """Height of the body's origin above the table when it rests upright."""
     d = entry.dims
@@ -192,23 +254,8 @@ def build(cid: int, entry: Entry, x: float, y: float, yaw: float) -> int:
         # height the skills and the layout assume, and it never moves.
         mass = 0.0
         pos = (x, y, 5e-4 - base_height(entry))
-    if s == "box":
-        half = [v / 2 for v in d["size"]]
-        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=cid)
-        if entry.letter:
-            verts, idx, norms, uvs = _cube_mesh(half)
-            vis = p.createVisualShape(
-                p.GEOM_MESH,
-                vertices=verts,
-                indices=idx,
-                normals=norms,
-                uvs=uvs,
-                physicsClientId=cid,
-            )
-        else:
-            vis = p.createVisualShape(
-                p.GEOM_BOX, halfExtents=half, rgbaColor=rgba, physicsClientId=cid
-            )
+    if s in _PRIMITIVES:
+        col, vis = _PRIMITIVES[s](cid, d, rgba, entry)
         body = p.createMultiBody(
             mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid
         )
@@ -217,76 +264,6 @@ def build(cid: int, entry: Entry, x: float, y: float, yaw: float) -> int:
             p.changeVisualShape(
                 body, -1, textureUniqueId=tex, rgbaColor=[1, 1, 1, 1], physicsClientId=cid
             )
-    elif s == "prism":
-        verts, idx, norms = _prism_mesh(d["sides"], d["radius"], d["height"])
-        col = p.createCollisionShape(p.GEOM_MESH, vertices=verts, physicsClientId=cid)
-        vis = p.createVisualShape(
-            p.GEOM_MESH,
-            vertices=verts,
-            indices=idx,
-            normals=norms,
-            rgbaColor=rgba,
-            physicsClientId=cid,
-        )
-        body = p.createMultiBody(
-            mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid
-        )
-    elif s == "cylinder":
-        col = p.createCollisionShape(
-            p.GEOM_CYLINDER, radius=d["radius"], height=d["height"], physicsClientId=cid
-        )
-        vis = p.createVisualShape(
-            p.GEOM_CYLINDER,
-            radius=d["radius"],
-            length=d["height"],
-            rgbaColor=rgba,
-            physicsClientId=cid,
-        )
-        body = p.createMultiBody(
-            mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid
-        )
-    elif s == "sphere":
-        col = p.createCollisionShape(p.GEOM_SPHERE, radius=d["radius"], physicsClientId=cid)
-        vis = p.createVisualShape(
-            p.GEOM_SPHERE, radius=d["radius"], rgbaColor=rgba, physicsClientId=cid
-        )
-        body = p.createMultiBody(
-            mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid
-        )
-    elif s == "ellipsoid":
-        verts, idx, norms = _ellipsoid_mesh(*d["size"])
-        col = p.createCollisionShape(p.GEOM_MESH, vertices=verts, physicsClientId=cid)
-        vis = p.createVisualShape(
-            p.GEOM_MESH,
-            vertices=verts,
-            indices=idx,
-            normals=norms,
-            rgbaColor=rgba,
-            physicsClientId=cid,
-        )
-        body = p.createMultiBody(
-            mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid
-        )
-    elif s == "capsule":
-        lie = p.getQuaternionFromEuler((0, math.pi / 2, 0))
-        col = p.createCollisionShape(
-            p.GEOM_CAPSULE,
-            radius=d["radius"],
-            height=d["length"],
-            collisionFrameOrientation=lie,
-            physicsClientId=cid,
-        )
-        vis = p.createVisualShape(
-            p.GEOM_CAPSULE,
-            radius=d["radius"],
-            length=d["length"],
-            visualFrameOrientation=lie,
-            rgbaColor=rgba,
-            physicsClientId=cid,
-        )
-        body = p.createMultiBody(
-            mass, col, vis, basePosition=pos, baseOrientation=orn, physicsClientId=cid
-        )
     elif s == "compound":
         boxes = [((dx, dy, dz), (w / 2, ln / 2, h / 2), 0.0) for dx, dy, dz, w, ln, h in d["parts"]]
         body = _compound(cid, boxes, rgba, mass, pos, orn)
