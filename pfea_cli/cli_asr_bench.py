@@ -99,8 +99,9 @@ def register(app: typer.Typer) -> None:
             )
         console.print(
             f"{len(commands)} commands, {cfg.asr.engine} {cfg.asr.model}, {noise} noise, "
-            f"{bench.LEAD_S} s lead / {bench.TRAIL_S} s trail; right = acted with the clean "
-            "text's plan; wrong = acted on another plan; refused = no steps, nothing moved"
+            f"{bench.LEAD_S} s lead / {bench.TRAIL_S} s trail; WER of what passes the gate; "
+            "right = acted with the clean text's plan; wrong = acted on another plan; refused = "
+            "no steps, nothing moved; asked (ok) = asked back (and a yes would be right)"
         )
         console.print(table)
         if show_misheard:

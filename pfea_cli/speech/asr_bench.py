@@ -323,12 +323,14 @@ def run(
 
 def _score(row: Row, c: Command, t, cfg: Config, planner: Planner, clean_key: tuple) -> None:
     row.n += 1
-    e, n = word_errors(c.text, t.text)
+    verdict = gate.judge(t, cfg.asr)
+    # WER of what passes the gate: a dropped transcript counts as nothing heard, not as the
+    # hundreds of words a hallucinated loop would insert
+    e, n = word_errors(c.text, "" if verdict.action == gate.DROP else t.text)
     row.errors += e
     row.ref_words += n
     row.audio_s += t.audio_s
     row.compute_s += t.compute_s
-    verdict = gate.judge(t, cfg.asr)
     if verdict.action == gate.DROP:
         row.dropped += 1
         row.misheard.append((c.id, c.text, f"(dropped: {verdict.reason}) {t.text}"))
