@@ -57,7 +57,7 @@ def test_clients_without_a_daemon(cfg_file) -> None:
 
 def test_replay_json_and_listen_wav(tmp_path, cfg_file, monkeypatch) -> None:
     handler = ScriptedHandler(("I put the banana in the bowl.",))
-    monkeypatch.setattr(cli_voice, "_agent", lambda cfg, scene, seed: handler)
+    monkeypatch.setattr(cli_voice, "_agent", lambda cfg, scene, seed, frames="": handler)
     wav = instruction_wav(tmp_path / "in.wav", "Put the banana in the bowl.")
     out = tmp_path / "replies.wav"
     r = run(cfg_file, "replay", str(wav), "--scene", "4", "--json", "--out", str(out))

@@ -31,6 +31,8 @@ CATEGORY_WORDS = {
     "daily": (
         "daily-use item",
         "daily-use items",
+        "daily use item",  # how Whisper writes it
+        "daily use items",
         "daily item",
         "daily items",
         "toiletries",
