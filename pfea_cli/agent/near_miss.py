@@ -8,16 +8,18 @@ the user really named stays absent ("I don't see a pear").
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from pfea_cli.agent.rules_lang import vocabulary
 from pfea_cli.messages import Observation
 
 STOP_WORDS = frozenset(
-    "the a an and or but of to in into on onto at by for with from all every each some rest them it "
-    "this that these those please put place move drop pack store set get take bring stack sort tidy "
-    "organize organise clean up down away then now also only just except excluding other than its "
-    "their same color colour bowl box plate dish one ones there here table desk".split()
+    "the a an and or but of to in into on onto at by for with from all every each some rest them "
+    "it this that these those please put place move drop pack store set get take bring stack "
+    "sort tidy organize organise clean up down away then now also only just except excluding "
+    "other than its their same color colour bowl box plate dish one ones there here table "
+    "desk".split()
 )
 
 
@@ -60,7 +62,8 @@ def phonetic_key(word: str) -> str:
     return re.sub(r"(.)\1+", r"\1", key)
 
 
-def edit_distance(a: str, b: str) -> int:
+def edit_distance(a: Sequence[object], b: Sequence[object]) -> int:
+    """Levenshtein distance between two strings (letters) or word lists (words)."""
     prev = list(range(len(b) + 1))
     for i, ca in enumerate(a, 1):
         cur = [i]
@@ -71,7 +74,7 @@ def edit_distance(a: str, b: str) -> int:
 
 
 def _close(heard: str, word: str, key: str, max_ratio: float) -> bool:
-    """Spelled alike, or sounding alike and not wildly different in spelling ('bananna' is not 'bin')."""
+    """Spelled alike, or sounding alike and not spelled wildly apart ('bananna' is not 'bin')."""
     d = edit_distance(heard, word)
     n = max(len(word), len(heard))
     return d <= max_ratio * n or (phonetic_key(word) == key and d <= 0.5 * n)

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pfea_cli.agent.near_miss import edit_distance
 from pfea_cli.config import Config
 from pfea_cli.messages import Observation, Utterance
 from pfea_cli.speech import gate
@@ -153,13 +154,7 @@ def norm_words(text: str) -> list[str]:
 def word_errors(ref: str, hyp: str) -> tuple[int, int]:
     """(substitutions + deletions + insertions, reference words)."""
     r, h = norm_words(ref), norm_words(hyp)
-    prev = list(range(len(h) + 1))
-    for i, rw in enumerate(r, 1):
-        cur = [i]
-        for j, hw in enumerate(h, 1):
-            cur.append(min(prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (rw != hw)))
-        prev = cur
-    return prev[-1], len(r)
+    return edit_distance(r, h), len(r)
 
 
 class Planner:
