@@ -158,9 +158,18 @@ class AgentLoop:
                     return result
                 instruction = result.heard_as = clarified
                 continue
+            if not plan.steps and plan.goal:
+                # Nothing left to do by the plan's reckoning: the evaluator still has the last word.
+                verdict = self._think(result, "evaluate", lambda b: b.evaluate(plan, obs))
+                attempt.verdict = verdict
+                result.success = verdict.success
+                result.message = (
+                    plan.message if verdict.success else f"I am stuck: {verdict.reason}"
+                )
+                self.report(result.message[:1].upper() + result.message[1:])
+                return result
             if not plan.steps:
                 result.message = plan.message or "I have no steps for that."
-                result.success = plan.message == "that is already done"
                 self.report(result.message[:1].upper() + result.message[1:])
                 return result
             replan = any(a.plan.steps for a in result.attempts[:-1])

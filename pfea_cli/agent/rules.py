@@ -8,6 +8,7 @@ the plan's goal predicates checked on the NEW observation (result-oriented, not 
 from __future__ import annotations
 
 import json
+import re
 
 from pfea_cli.agent.brain import BrainError
 from pfea_cli.agent.rules_lang import Intent, ParseError, Selector, parse
@@ -338,6 +339,11 @@ class RulesBrain:
         try:
             problems = goals.check(obs.objects, plan.goal)
         except goals.GoalError as exc:
+            missing = re.search(r"goal names '(\w+)', which is not in the scene", str(exc))
+            if missing:
+                return Verdict(
+                    False, f"I can't see the {missing.group(1).replace('_', ' ')} any more"
+                )
             return Verdict(False, str(exc))
         if problems:
             return Verdict(False, "; ".join(problems))

@@ -56,6 +56,8 @@ class Robotiq2F85:
         self.left = {links["gripper_left_inner_finger_pad"], links["gripper_left_inner_finger"]}
         self.right = {links["gripper_right_inner_finger_pad"], links["gripper_right_inner_finger"]}
         self.tcp = links["tcp"]
+        self.first_link = links["gripper_base_link"]
+        """Links from here on belong to the gripper (URDF order: arm, then gripper)."""
         self._attached: int | None = None
         self._held_body: int | None = None
         self.assists = 0
@@ -162,12 +164,23 @@ class Robotiq2F85:
         return True
 
     def holding(self) -> bool:
+        """True while a grasp holds, or when something loose hangs on the open fingers."""
         if self._held_body is None:
-            return False
+            return bool(self._loose_contacts())
         if self._attached is not None:
             return True
         left, right = self._touching()
         return self._held_body in left and self._held_body in right
+
+    def _loose_contacts(self) -> set[int]:
+        """Movable bodies touching any gripper link (static ones — table, containers — excluded)."""
+        out = set()
+        for c in p.getContactPoints(bodyA=self.body, physicsClientId=self.cid):
+            other = c[2]
+            if other != self.body and c[3] >= self.first_link:
+                if p.getDynamicsInfo(other, -1, physicsClientId=self.cid)[0] > 0:
+                    out.add(other)
+        return out
 
     @property
     def held_body(self) -> int | None:

@@ -18,7 +18,11 @@ PREDICATES = ("in", "not_in", "on", "stack", "spread")
 ON_Z_TOL_M = 0.02
 """An object rests on another when its bottom is within this of the other's top."""
 IN_Z_ABOVE_M = 0.05
-"""An object is in a container when its bottom is at most this above the container's top."""
+"""An object is on a plate when its bottom is at most this above the plate's top."""
+WALLED = ("box", "bowl")
+"""Containers with walls: what is in them has its bottom below the rim."""
+RIM_M = 0.005
+"""How far below a walled container's rim an object's bottom must be to count as in it."""
 
 
 class GoalError(ValueError):
@@ -62,6 +66,9 @@ def is_in(obj: ObjectView, container: ObjectView) -> bool:
         return False
     if not _inside(obj.position[:2], footprint(container)):
         return False
+    if container.category in WALLED:
+        # Inside the walls, not lying across the rim (a wrench on a box's edge is not in it).
+        return obj.aabb_min[2] < container.top_z - RIM_M
     return obj.aabb_min[2] <= container.top_z + IN_Z_ABOVE_M
 
 

@@ -25,6 +25,7 @@ log = logging.getLogger(__name__)
 RELEASE_GAP_M = 0.012
 """The held object's bottom is this far above the surface when the fingers open."""
 WALL_MARGIN_M = 0.015
+STUCK = "something is stuck in the gripper; please take it off"
 
 
 @dataclass
@@ -83,6 +84,8 @@ class Skills:
         args = (obj,)
         if self.held is not None:
             return self._fail("pick", args, f"I am already holding the {self.held.view.label}")
+        if self.arm.holding():  # not holding anything we know of, yet something hangs on it
+            return self._fail("pick", args, STUCK)
         obs = self.pick_obs = self._look()
         try:
             view = ground(obj, obs)
@@ -179,12 +182,19 @@ class Skills:
                 self.held = None
                 self._safe_home()
                 return self._fail(skill, args, f"I dropped the {held.view.label} on the way")
-            self.arm.move_to(Pose(x, y, release_z, yaw), speed=0.2)
-            self.arm.open_gripper()
+            above = Pose(x, y, max(release_z, view.aabb_max[2]) + self.approach_m, yaw)
+            released = False
+            for _ in range(2):  # a long object can wedge in the open fingers: put it down again
+                self.arm.move_to(Pose(x, y, release_z, yaw), speed=0.2)
+                self.arm.open_gripper()
+                self.arm.move_to(above, speed=0.3)
+                if not self.arm.holding():
+                    released = True
+                    break
             self.held = None
-            self.arm.move_to(
-                Pose(x, y, max(release_z, view.aabb_max[2]) + self.approach_m, yaw), speed=0.3
-            )
+            if not released:
+                self._safe_home()
+                return self._fail(skill, args, STUCK)
             self.arm.home()
         except ArmError as exc:
             self.arm.open_gripper()
