@@ -79,16 +79,6 @@ def fail(message: str, code: int = 1) -> None:
     raise typer.Exit(code)
 
 
-def run_guarded(fn: Callable[[], T]) -> T:
-    try:
-        return fn()
-    except UserError as exc:
-        if STATE.debug:
-            raise
-        console_err.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
-        sys.exit(2 if exc.usage else 1)
-
-
 @contextmanager
 def quiet_stdout() -> Iterator[None]:
     """pybullet prints a build banner on fd 1 when it loads; keep stdout clean for --json."""

@@ -60,7 +60,7 @@ def register(app: typer.Typer) -> None:
                 result = bench(cfg, ids, seeds)
             _render(result, ids, seeds, as_json, show_failures)
 
-        cli_common.run_guarded(run)
+        run()
 
 
 def _render(result, ids: list[int], seeds: int, as_json: bool, show_failures: bool) -> None:

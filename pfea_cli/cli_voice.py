@@ -5,8 +5,6 @@ from __future__ import annotations
 import json
 import signal
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -46,24 +44,8 @@ def _status_line(s: Any) -> str:
     return line
 
 
-@contextmanager
-def _user_errors(*kinds: type[BaseException]) -> Iterator[None]:
-    """cli_common.user_errors, with the message escaped: our messages name config sections
-    ('[asr] model') that rich would otherwise take for markup and drop."""
-    try:
-        yield
-    except kinds as exc:
-        if cli_common.STATE.debug:
-            raise
-        cli_common.console_err.print(f"[red]error:[/red] {escape(str(exc))}")
-        raise typer.Exit(1) from None
-    except cli_common.UserError as exc:
-        if cli_common.STATE.debug:
-            raise
-        cli_common.console_err.print(f"[red]error:[/red] {exc}")
-        raise typer.Exit(2 if exc.usage else 1) from None
-
-
+# One-line errors, escaped (UserError is turned into one by cli.py's guard on every command).
+_user_errors = cli_common.user_errors
 _stdout_to_stderr = cli_common.quiet_stdout
 
 
