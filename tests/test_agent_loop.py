@@ -13,7 +13,7 @@ from pfea_cli.agent.openai_brain import OpenAIBrain
 from pfea_cli.agent.rules import RulesBrain
 from pfea_cli.config import Config, LlmSettings, replace
 from pfea_cli.messages import Plan, Step, Verdict
-from pfea_cli.sim.rig import make_rig
+from pfea_cli.rigs.sim_rig import make_rig
 from pfea_cli.sim.tasks import get_task, paper_tasks
 
 CFG = Config()

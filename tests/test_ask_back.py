@@ -7,7 +7,7 @@ import pytest
 from pfea_cli.agent.loop import AgentLoop
 from pfea_cli.agent.rules import RulesBrain
 from pfea_cli.config import Config
-from pfea_cli.sim.rig import make_rig
+from pfea_cli.rigs.sim_rig import make_rig
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +30,7 @@ def run(rig, answers, instruction="Put the apple on the plate"):
 
 
 def on_plate(rig, plate: str) -> bool:
-    from pfea_cli.sim import goals
+    from pfea_cli.knowledge import goals
 
     return goals.holds(
         rig.world.true_views(), [{"pred": "in", "objects": "apple", "container": plate}]
@@ -67,7 +67,7 @@ def test_no_question_without_an_asker(rig):
 def test_pfea_run_takes_yes_or_refuses_without_a_terminal():
     from typer.testing import CliRunner
 
-    from pfea_cli.cli import app
+    from pfea_cli.cli.main import app
 
     yes = CliRunner().invoke(app, ["run", "--scene", "5", "--yes", "Put the apple on the plate"])
     assert yes.exit_code == 0, yes.output

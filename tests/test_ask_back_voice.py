@@ -17,7 +17,7 @@ from voice_fixtures import RATE, ScriptedHandler, piper
 from pfea_cli.audio.capture import WavSource
 from pfea_cli.audio.playback import WavSink, write_wav
 from pfea_cli.config import Config
-from pfea_cli.daemon import Daemon, read_answer
+from pfea_cli.daemon.loop import Daemon, read_answer
 from pfea_cli.messages import AudioChunk, Transcript
 
 SURE, UNSURE = -0.3, -1.6

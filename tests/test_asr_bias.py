@@ -9,10 +9,11 @@ from voice_fixtures import RATE, ScriptedHandler, piper, utterance, whisper
 from pfea_cli.audio.capture import WavSource
 from pfea_cli.audio.playback import WavSink, write_wav
 from pfea_cli.config import AsrSettings, Config
-from pfea_cli.daemon import Daemon
+from pfea_cli.daemon.loop import Daemon
 from pfea_cli.messages import Transcript
-from pfea_cli.speech import bias, gate
-from pfea_cli.speech.asr_bench import pink
+from pfea_cli.speech import gate
+from pfea_cli.language import bias
+from pfea_cli.bench.asr import pink
 from pfea_cli.speech.sensevoice import SenseVoiceTranscriber
 
 SCENE4 = ["apple", "banana", "orange", "pear", "plate", "cup"]

@@ -9,7 +9,7 @@ from typer.testing import CliRunner
 
 from pfea_cli.bench import episode, report
 from pfea_cli.bench.runner import jobs_for, run_jobs
-from pfea_cli.cli import app
+from pfea_cli.cli.main import app
 from pfea_cli.config import Config
 from pfea_cli.sim.tasks import get_task
 
@@ -127,7 +127,7 @@ def test_planning_success_uses_perfect_skills():
     wrong = brain.plan(
         "Place the fruits into the box and the blocks onto the plate", Observation(state)
     )
-    from pfea_cli.sim import goals
+    from pfea_cli.knowledge import goals
 
     assert goals.holds(episode.simulate_plan(state, good), task.goal)
     assert not goals.holds(episode.simulate_plan(state, wrong), task.goal)

@@ -9,7 +9,7 @@ import pytest
 
 from pfea_cli.config import CameraSettings, Config
 from pfea_cli.perception.camera import CameraModel, load_extrinsics, look_at, save_extrinsics
-from pfea_cli.sim.rig import make_detector
+from pfea_cli.rigs.sim_rig import make_detector
 from pfea_cli.sim.scenes import build_scene
 from pfea_cli.sim.world import Frame, World
 

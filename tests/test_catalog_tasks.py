@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from pfea_cli.cli import app
-from pfea_cli.sim import catalog as catalog_mod
-from pfea_cli.sim.catalog import CatalogError, load_catalog
+from pfea_cli.cli.main import app
+from pfea_cli.knowledge import catalog as catalog_mod
+from pfea_cli.knowledge.catalog import CatalogError, load_catalog
 from pfea_cli.sim.scenes import SceneError, get_scene, layout, scenes
 from pfea_cli.sim.tasks import TaskError, get_task, load_tasks, paper_tasks, parse_tasks
 

@@ -10,8 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 from pfea_cli import config as config_mod
-from pfea_cli.cli import app
-from pfea_cli.cli_sim import config_toml, field_docs
+from pfea_cli.cli.main import app
+from pfea_cli.cli.sim import config_toml, field_docs
 from pfea_cli.config import Config, ConfigError
 
 CONFIG_TOML = config_mod.repo_root() / "config.toml"

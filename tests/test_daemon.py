@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 from voice_fixtures import ScriptedHandler, instruction_wav, piper, stems, utterance, whisper
 
-from pfea_cli import control
+from pfea_cli.daemon import control
 from pfea_cli.audio.capture import WavSource, read_wav, resample
 from pfea_cli.audio.playback import WavSink
 from pfea_cli.config import Config
-from pfea_cli.daemon import Daemon, is_stop
+from pfea_cli.daemon.loop import Daemon, is_stop
 from pfea_cli.messages import AudioChunk
 
 

@@ -8,9 +8,9 @@ import pytest
 from typer.testing import CliRunner
 from voice_fixtures import ScriptedHandler, instruction_wav, stems
 
-from pfea_cli import cli_voice
+from pfea_cli.cli import voice as cli_voice
 from pfea_cli.audio.capture import read_wav
-from pfea_cli.cli import app
+from pfea_cli.cli.main import app
 
 
 @pytest.fixture

@@ -25,7 +25,7 @@ from voice_fixtures import (
 from pfea_cli.audio.capture import MicSource
 from pfea_cli.audio.playback import SpeakerSink
 from pfea_cli.config import Config, DaemonSettings
-from pfea_cli.daemon import Daemon
+from pfea_cli.daemon.loop import Daemon
 
 DEVICE = "pulse"  # the ALSA plugin device that talks to $PULSE_SERVER
 
@@ -73,7 +73,7 @@ def start(tmp_path, handler) -> tuple[Daemon, threading.Thread, Config]:
 
 
 def cli(cfg_path, *args) -> str:
-    from pfea_cli.cli import app
+    from pfea_cli.cli.main import app
 
     result = CliRunner().invoke(app, ["--config", str(cfg_path), *args])
     assert result.exit_code == 0, result.output
@@ -140,7 +140,7 @@ def test_pfea_listen_with_the_agent_over_the_null_sink(tmp_path, pulse) -> None:
     import json
     import os
 
-    pytest.importorskip("pfea_cli.agent.session")
+    pytest.importorskip("pfea_cli.rigs.session")
     wav = instruction_wav(tmp_path / "cmd.wav", "Place the fruits onto the plate.")
     cfg_path = tmp_path / "config.toml"
     cfg_path.write_text(
@@ -150,7 +150,7 @@ def test_pfea_listen_with_the_agent_over_the_null_sink(tmp_path, pulse) -> None:
     cmd = [
         sys.executable,
         "-m",
-        "pfea_cli.cli",
+        "pfea_cli.cli.main",
         "--config",
         str(cfg_path),
         "listen",

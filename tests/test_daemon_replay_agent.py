@@ -11,9 +11,9 @@ from typer.testing import CliRunner
 from voice_fixtures import instruction_wav, stems, utterance, whisper
 
 from pfea_cli.audio.capture import read_wav, resample
-from pfea_cli.cli import app
+from pfea_cli.cli.main import app
 
-pytest.importorskip("pfea_cli.agent.session")
+pytest.importorskip("pfea_cli.rigs.session")
 
 
 @pytest.mark.slow

@@ -6,7 +6,7 @@ import numpy as np
 import pybullet as p
 
 from pfea_cli.config import Config
-from pfea_cli.sim.rig import make_rig
+from pfea_cli.rigs.sim_rig import make_rig
 from pfea_cli.skills.vlamove import STUCK
 
 

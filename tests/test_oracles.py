@@ -16,9 +16,9 @@ from dataclasses import dataclass
 import pytest
 from typer.testing import CliRunner
 
-from pfea_cli.cli import app
+from pfea_cli.cli.main import app
 from pfea_cli.config import Config
-from pfea_cli.sim.rig import make_rig, run_oracle
+from pfea_cli.rigs.sim_rig import make_rig, run_oracle
 from pfea_cli.sim.tasks import Task, paper_tasks
 
 SEED = 0

@@ -16,15 +16,15 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from pfea_cli.cli import app
+from pfea_cli.cli.main import app
 from pfea_cli.config import Config, JakaSettings, load, replace
 from pfea_cli.perception.camera import Intrinsics
 from pfea_cli.perception.live_frames import LatestFrames, publish
 from pfea_cli.robots.arm import ArmError, Pose
-from pfea_cli.robots.jaka_emulated_arm import MOVE_COMMANDS
-from pfea_cli.robots.jaka_emulator import JakaEmulator
-from pfea_cli.robots.jaka_sim_backend import SimBackedArm, sim_backend
-from pfea_cli.sim import goals
+from pfea_cli.emulator.jaka_emulated_arm import MOVE_COMMANDS
+from pfea_cli.emulator.jaka_emulator import JakaEmulator
+from pfea_cli.emulator.jaka_sim_backend import SimBackedArm, sim_backend
+from pfea_cli.knowledge import goals
 from pfea_cli.sim.tasks import get_task
 from pfea_cli.sim.world import World
 
@@ -109,7 +109,7 @@ def test_a_failed_dry_run_never_moves_the_real_arm(bench: Bench) -> None:
 def test_stop_through_the_session_halts_a_jaka_move(bench: Bench) -> None:
     """What `pfea listen` does with [arm] kind = "jaka": a session over the real rig (dry run
     first); a spoken "stop" / `pfea stop` calls session.stop() while the arm moves."""
-    from pfea_cli.cli_voice import _agent
+    from pfea_cli.cli.voice import _agent
 
     cfg = replace(load(bench.config), "camera", extrinsics_file=str(bench.calibration))
     cfg = replace(cfg, "arm", kind="jaka")
@@ -145,7 +145,7 @@ def test_calibrate_sim_recovers_the_true_extrinsics(tmp_path: Path) -> None:
     assert data["mode"] == "eye_to_hand"
     with World(Config()) as world:
         truth = world.camera.cam_to_world
-    from pfea_cli.perception.calibrate import pose_error
+    from pfea_cli.rigs.calibrate import pose_error
 
     mm, deg = pose_error(np.array(data["cam_to_world"]), truth)
     assert mm < 5.0 and deg < 1.0
@@ -186,9 +186,9 @@ def test_jaka_settings_default_to_the_real_ports() -> None:
 def test_twin_rebuilds_the_perceived_scene_and_proxies_unknown_objects() -> None:
     from dataclasses import replace as dc_replace
 
-    from pfea_cli.agent.dry_run import twin_world
+    from pfea_cli.rigs.dry_run import twin_world
     from pfea_cli.messages import Observation
-    from pfea_cli.sim.rig import make_rig
+    from pfea_cli.rigs.sim_rig import make_rig
 
     with make_rig(Config(), 11, 2) as rig:
         seen = rig.detector.observe()
@@ -208,7 +208,7 @@ def test_twin_rebuilds_the_perceived_scene_and_proxies_unknown_objects() -> None
 def test_calibration_flow_through_the_jaka_protocol_recovers_the_camera() -> None:
     """The real-arm calibration path (JakaArm.move_tilted / tool_matrix over TCP) on the
     emulator backed by the simulator, the board held by the simulated gripper."""
-    from pfea_cli.perception import calibrate as cal
+    from pfea_cli.rigs import calibrate as cal
     from pfea_cli.perception.handeye import BoardSpec
     from pfea_cli.robots.jaka import JakaArm
     from pfea_cli.sim.board import HeldBoard

@@ -11,9 +11,9 @@ import pytest
 from typer.testing import CliRunner
 from voice_fixtures import CACHE, instruction_wav
 
-from pfea_cli.cli import app
+from pfea_cli.cli.main import app
 
-pytest.importorskip("pfea_cli.agent.session")
+pytest.importorskip("pfea_cli.rigs.session")
 
 
 @pytest.fixture(scope="module")

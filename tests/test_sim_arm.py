@@ -12,8 +12,8 @@ import pytest
 
 from pfea_cli.config import ArmSettings, Config, replace
 from pfea_cli.robots.arm import ArmError, Pose, SafetyLimits, WorkspaceError
-from pfea_cli.robots.sim_arm import down_orientation
-from pfea_cli.robots.urdf_combine import combined_urdf
+from pfea_cli.sim.sim_arm import down_orientation
+from pfea_cli.sim.urdf_combine import combined_urdf
 from pfea_cli.sim.world import World
 
 TARGETS = [

@@ -13,7 +13,7 @@ from pfea_cli import config
 from pfea_cli.perception import engines
 from pfea_cli.perception.grounding import GroundingError, ground
 from pfea_cli.perception.tabletop_seg import PlaneError, TabletopSegmenter, fit_plane
-from pfea_cli.sim.rig import make_rig, run_oracle
+from pfea_cli.rigs.sim_rig import make_rig, run_oracle
 from pfea_cli.sim.scenes import build_scene
 from pfea_cli.sim.tasks import get_task
 
@@ -159,7 +159,7 @@ def test_scene3_oracle_succeeds_without_the_mask():
 def test_perception_bench_command():
     from typer.testing import CliRunner
 
-    from pfea_cli.cli import app
+    from pfea_cli.cli.main import app
 
     res = CliRunner().invoke(app, ["perception-bench", "--engine", "tabletop-seg", "--scenes", "2",
                                    "--seeds", "1", "--json"])

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from pfea_cli.agent import near_miss
+from pfea_cli.language import near_miss
 from pfea_cli.agent.brain import Brain, BrainError
 from pfea_cli.messages import Observation, Plan, Program, SkillResult, Verdict
 from pfea_cli.perception.detect import Detector

@@ -11,11 +11,11 @@ import json
 import re
 
 from pfea_cli.agent.brain import BrainError
-from pfea_cli.agent.rules_lang import Intent, ParseError, Selector, parse
+from pfea_cli.language.grammar import Intent, ParseError, Selector, parse
 from pfea_cli.messages import ObjectView, Observation, Plan, Program, Step, Verdict
 from pfea_cli.perception.grounding import GroundingError, ground
-from pfea_cli.sim import catalog as catalog_mod
-from pfea_cli.sim import goals
+from pfea_cli.knowledge import catalog as catalog_mod
+from pfea_cli.knowledge import goals
 
 DEFAULT_DEST = {
     "tool": "box",

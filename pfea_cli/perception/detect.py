@@ -16,7 +16,7 @@ import numpy as np
 
 from pfea_cli.messages import ObjectView, Observation
 from pfea_cli.perception.camera import CameraModel
-from pfea_cli.sim.catalog import Entry
+from pfea_cli.knowledge.catalog import Entry
 
 
 class Detector(Protocol):

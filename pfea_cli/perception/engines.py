@@ -136,7 +136,7 @@ def bench(cfg: Config, scenes: list[int], seeds: int) -> BenchResult:
     """Render each scene, observe it with `cfg.perception.engine`, and ground every object's
     catalog label: is the answer the right object (by 3D distance to the truth)?"""
     from pfea_cli.perception.grounding import GroundingError, ground
-    from pfea_cli.sim.rig import make_rig
+    from pfea_cli.rigs.sim_rig import make_rig
 
     result = BenchResult(cfg.perception.engine)
     for sid in scenes:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 
 from pfea_cli.messages import ObjectView, Observation
-from pfea_cli.sim.catalog import CATEGORY_WORDS, catalog
+from pfea_cli.knowledge.catalog import CATEGORY_WORDS, catalog
 
 _ARTICLES = re.compile(r"^(the|a|an|this|that|my)\s+")
 

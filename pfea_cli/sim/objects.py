@@ -11,7 +11,7 @@ import cv2
 import numpy as np
 import pybullet as p
 
-from pfea_cli.sim.catalog import Entry
+from pfea_cli.knowledge.catalog import Entry
 
 # Containers are fixtures (mass 0 = static): nothing in the tasks moves them, and a static body's
 # resting contacts with the table cost nothing per step (dynamic ones made stepping ~5x slower).

@@ -10,7 +10,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from pfea_cli.config import Config
-from pfea_cli.sim import catalog
+from pfea_cli.knowledge import catalog
 from pfea_cli.sim.world import World
 
 SCENES_PATH = Path(__file__).with_name("scenes.toml")

@@ -13,7 +13,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from pfea_cli.sim.goals import PREDICATES
+from pfea_cli.knowledge.goals import PREDICATES
 from pfea_cli.sim.scenes import SceneError, get_scene
 
 TASKS_PATH = Path(__file__).with_name("tasks.toml")

@@ -16,9 +16,9 @@ import pybullet as p
 from pfea_cli.config import Config
 from pfea_cli.messages import ObjectView
 from pfea_cli.perception.camera import CameraModel
-from pfea_cli.robots.sim_arm import SimArm
+from pfea_cli.sim.sim_arm import SimArm
 from pfea_cli.sim import objects
-from pfea_cli.sim.catalog import Entry
+from pfea_cli.knowledge.catalog import Entry
 
 log = logging.getLogger(__name__)
 

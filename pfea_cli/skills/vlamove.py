@@ -261,7 +261,7 @@ def _wrap(a: float) -> float:
 
 def free_spot(container: ObjectView, obs: Observation, held: ObjectView) -> tuple[float, float]:
     """The point inside the container's footprint farthest from what is already in it."""
-    from pfea_cli.sim.goals import _inside, footprint
+    from pfea_cli.knowledge.goals import _inside, footprint
 
     poly = footprint(container)
     r = max(held.aabb_max[0] - held.aabb_min[0], held.aabb_max[1] - held.aabb_min[1]) / 2

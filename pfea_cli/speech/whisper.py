@@ -22,7 +22,7 @@ from pathlib import Path
 
 from pfea_cli.config import AsrSettings
 from pfea_cli.messages import Transcript, Utterance
-from pfea_cli.speech import bias
+from pfea_cli.language import bias
 from pfea_cli.speech.asr import AsrError
 
 log = logging.getLogger(__name__)

@@ -19,8 +19,8 @@ import pybullet as p
 
 from pfea_cli.config import ArmSettings, SimSettings
 from pfea_cli.robots.arm import ArmError, Pose, SafetyLimits
-from pfea_cli.robots.gripper import Robotiq2F85
-from pfea_cli.robots.urdf_combine import combined_urdf
+from pfea_cli.sim.gripper import Robotiq2F85
+from pfea_cli.sim.urdf_combine import combined_urdf
 
 log = logging.getLogger(__name__)
 

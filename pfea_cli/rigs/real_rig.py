@@ -24,7 +24,7 @@ from pfea_cli.perception.live_frames import LatestFrames, LiveFrame
 from pfea_cli.perception.realsense import CameraError
 from pfea_cli.robots.arm import ArmError
 from pfea_cli.robots.jaka import JakaArm
-from pfea_cli.sim import catalog
+from pfea_cli.knowledge import catalog
 from pfea_cli.skills.vlamove import Skills
 
 log = logging.getLogger(__name__)

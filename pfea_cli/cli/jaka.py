@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from pfea_cli import cli_common
+from pfea_cli.cli import common as cli_common
 
 
 def register(app: typer.Typer) -> None:
@@ -34,12 +34,12 @@ def register(app: typer.Typer) -> None:
         ),
     ) -> None:
         """Serve JAKA's TCP JSON protocol over a kinematic arm (or the simulator), on loopback."""
-        from pfea_cli.robots.jaka_emulator import LOOPBACK, JakaEmulator
+        from pfea_cli.emulator.jaka_emulator import LOOPBACK, JakaEmulator
 
         cfg = cli_common.load_config()
         backend = None
         if scene:
-            from pfea_cli.robots.jaka_sim_backend import sim_backend
+            from pfea_cli.emulator.jaka_sim_backend import sim_backend
             from pfea_cli.sim.scenes import SceneError
 
             try:

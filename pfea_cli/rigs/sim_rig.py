@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pfea_cli.config import Config
 from pfea_cli.messages import SkillResult
 from pfea_cli.perception.detect import Detector, SimMaskDetector
-from pfea_cli.sim import goals
+from pfea_cli.knowledge import goals
 from pfea_cli.sim.scenes import build_scene
 from pfea_cli.sim.tasks import Task
 from pfea_cli.sim.world import World

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import typer
 
-from pfea_cli import cli_common
-from pfea_cli.cli_common import UserError, console
+from pfea_cli.cli import common as cli_common
+from pfea_cli.cli.common import UserError, console
 
 
 def register(app: typer.Typer) -> None:

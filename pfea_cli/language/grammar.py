@@ -10,7 +10,7 @@ import re
 from dataclasses import dataclass, field
 from functools import lru_cache
 
-from pfea_cli.sim.catalog import CATEGORY_WORDS, catalog
+from pfea_cli.knowledge.catalog import CATEGORY_WORDS, catalog
 
 POLITE = re.compile(
     r"\b(please|kindly|could you|can you|would you|will you|i want you to|i'd like you to|"

@@ -16,7 +16,7 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from pfea_cli import cli_common
+from pfea_cli.cli import common as cli_common
 from pfea_cli import config as config_mod
 
 console = cli_common.console
@@ -244,8 +244,8 @@ def register(app: typer.Typer) -> None:
         as_json: bool = typer.Option(False, "--json", help="print JSON"),
     ) -> None:
         """Time one pick-and-place in DIRECT mode: wall time, physics steps, render time."""
-        from pfea_cli.sim.catalog import CatalogError
-        from pfea_cli.sim.rig import make_rig
+        from pfea_cli.knowledge.catalog import CatalogError
+        from pfea_cli.rigs.sim_rig import make_rig
         from pfea_cli.sim.scenes import SceneError
 
         cfg = config_mod.replace(_config(), "sim", gui=False)
@@ -333,9 +333,9 @@ def register(app: typer.Typer) -> None:
         file: Path = typer.Option(None, "--file", help="task TOML file (default: the paper's)"),
     ) -> None:
         """Run a task's scripted oracle; check its goal on the true state (exit 0: it holds)."""
-        from pfea_cli.sim.catalog import CatalogError
-        from pfea_cli.sim.goals import GoalError
-        from pfea_cli.sim.rig import PerceptionError, make_rig, run_oracle
+        from pfea_cli.knowledge.catalog import CatalogError
+        from pfea_cli.knowledge.goals import GoalError
+        from pfea_cli.rigs.sim_rig import PerceptionError, make_rig, run_oracle
         from pfea_cli.sim.scenes import SceneError
 
         known = _load_tasks(file)

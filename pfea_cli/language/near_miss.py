@@ -11,7 +11,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from pfea_cli.agent.rules_lang import vocabulary
+from pfea_cli.language.grammar import vocabulary
 from pfea_cli.messages import Observation
 
 STOP_WORDS = frozenset(
@@ -82,7 +82,7 @@ def _close(heard: str, word: str, key: str, max_ratio: float) -> bool:
 
 def _visible_words(obs: Observation) -> dict[str, str]:
     """Head word of each visible object's label/aliases -> the object's label."""
-    from pfea_cli.sim.catalog import catalog
+    from pfea_cli.knowledge.catalog import catalog
 
     out: dict[str, str] = {}
     for o in obs.objects:

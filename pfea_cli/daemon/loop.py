@@ -28,7 +28,7 @@ from pfea_cli.audio.capture import Source
 from pfea_cli.audio.endpoint import Endpointer, State
 from pfea_cli.audio.playback import Sink
 from pfea_cli.config import Config
-from pfea_cli.control import ControlServer
+from pfea_cli.daemon.control import ControlServer
 from pfea_cli.messages import Transcript, Utterance
 from pfea_cli.speech import gate
 from pfea_cli.speech.asr import Transcriber

@@ -9,7 +9,7 @@ from pathlib import Path
 import typer
 from rich.markup import escape
 
-from pfea_cli import cli_common
+from pfea_cli.cli import common as cli_common
 from pfea_cli import config as config_mod
 
 console = cli_common.console
@@ -35,8 +35,8 @@ def register(app: typer.Typer) -> None:
         noise levels, transcribed with and without the scene's vocabulary."""
         from rich.table import Table
 
-        from pfea_cli.cli_voice import VOICE_ERRORS, _user_errors
-        from pfea_cli.speech import asr_bench as bench
+        from pfea_cli.cli.voice import VOICE_ERRORS, _user_errors
+        from pfea_cli.bench import asr as bench
         from pfea_cli.speech.asr import build_transcriber
         from pfea_cli.speech.whisper import cache_root
 

@@ -8,8 +8,8 @@ import sys
 import typer
 from rich.markup import escape
 
-from pfea_cli import cli_common
-from pfea_cli.cli_common import UserError, console
+from pfea_cli.cli import common as cli_common
+from pfea_cli.cli.common import UserError, console
 
 
 def register(app: typer.Typer) -> None:
@@ -49,7 +49,7 @@ def register(app: typer.Typer) -> None:
         from pfea_cli import config as config_mod
 
         with cli_common.quiet_stdout():
-            from pfea_cli.agent.session import AgentSession, SessionError
+            from pfea_cli.rigs.session import AgentSession, SessionError
             from pfea_cli.sim.scenes import SceneError
             from pfea_cli.sim.tasks import TaskError, get_task
 
@@ -69,7 +69,7 @@ def register(app: typer.Typer) -> None:
 
         rig, rehearse = None, False
         if (arm or cfg.arm.kind) == "jaka":
-            from pfea_cli.agent.real_rig import RigError, make_real_rig
+            from pfea_cli.rigs.real_rig import RigError, make_real_rig
 
             cfg = config_mod.replace(
                 cfg, "jaka", host=host or cfg.jaka.host, command_port=port or cfg.jaka.command_port

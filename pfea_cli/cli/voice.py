@@ -11,10 +11,12 @@ from typing import Any
 import typer
 from rich.markup import escape
 
-from pfea_cli import cli_asr_bench, cli_common
+from pfea_cli.cli import asr_bench as cli_asr_bench
+
+from pfea_cli.cli import common as cli_common
 from pfea_cli import config as config_mod
 from pfea_cli.audio.capture import AudioError
-from pfea_cli.control import ControlError
+from pfea_cli.daemon.control import ControlError
 from pfea_cli.speech.asr import AsrError
 from pfea_cli.speech.tts import TtsError
 
@@ -52,7 +54,7 @@ _stdout_to_stderr = cli_common.quiet_stdout
 def _agent(cfg: config_mod.Config, scene: int, seed: int, frames: str = "") -> Any:
     with _stdout_to_stderr():
         try:
-            from pfea_cli.agent import session
+            from pfea_cli.rigs import session
         except ImportError as exc:
             raise cli_common.UserError(
                 f"the agent is not available ({exc}); `pfea say` and `pfea devices` work without it"
@@ -60,7 +62,7 @@ def _agent(cfg: config_mod.Config, scene: int, seed: int, frames: str = "") -> A
         expected = getattr(session, "SessionError", ())
         rig = None
         if cfg.arm.kind == "jaka":  # a real arm: "stop" reaches JakaArm.stop via the session
-            from pfea_cli.agent.real_rig import RigError, make_real_rig
+            from pfea_cli.rigs.real_rig import RigError, make_real_rig
 
             try:
                 rig = make_real_rig(cfg, frames or None)
@@ -161,8 +163,8 @@ def register(app: typer.Typer) -> None:
         """Run the voice daemon until `pfea shutdown`, Ctrl-C or SIGTERM."""
         from pfea_cli.audio.capture import MicSource, WavSource
         from pfea_cli.audio.playback import default_sink
-        from pfea_cli.control import socket_path
-        from pfea_cli.daemon import Daemon
+        from pfea_cli.daemon.control import socket_path
+        from pfea_cli.daemon.loop import Daemon
         from pfea_cli.speech.asr import build_transcriber
         from pfea_cli.speech.tts import open_speaker
 
@@ -224,7 +226,7 @@ def register(app: typer.Typer) -> None:
         """One WAV through endpoint -> ASR -> agent -> TTS, replies written to --out."""
         from pfea_cli.audio.capture import WavSource
         from pfea_cli.audio.playback import WavSink
-        from pfea_cli.daemon import Daemon
+        from pfea_cli.daemon.loop import Daemon
         from pfea_cli.speech.asr import build_transcriber
         from pfea_cli.speech.tts import open_speaker
 
@@ -287,7 +289,7 @@ def register(app: typer.Typer) -> None:
             raise typer.Exit(1)
 
     def _ask(message: dict[str, Any]) -> dict[str, Any]:
-        from pfea_cli.control import request, socket_path
+        from pfea_cli.daemon.control import request, socket_path
 
         cfg = cli_common.load_config()
         with _user_errors(ControlError):

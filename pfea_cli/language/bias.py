@@ -13,7 +13,7 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from pfea_cli.agent.near_miss import STOP_WORDS, edit_distance, phonetic_key
+from pfea_cli.language.near_miss import STOP_WORDS, edit_distance, phonetic_key
 
 VERBS = ("put", "place", "stack", "move", "pick up", "sort", "organize", "store", "pack")
 """Command verbs the rules brain understands, most common first (the prompt's second sentence)."""
@@ -35,7 +35,7 @@ class Vocabulary:
 
     @classmethod
     def from_labels(cls, labels: Sequence[str]) -> Vocabulary:
-        from pfea_cli.sim.catalog import catalog
+        from pfea_cli.knowledge.catalog import catalog
 
         by_label = {e.label.lower(): e for e in catalog().values()}
         labels = tuple(dict.fromkeys(lab.strip() for lab in labels if lab.strip()))
@@ -99,7 +99,7 @@ def _close(heard: str, word: str) -> bool:
 def _protected() -> frozenset[str]:
     """Words never corrected: function words, and every word the rules brain knows (an absent
     object the user named must stay absent: 'I don't see a pear')."""
-    from pfea_cli.agent.rules_lang import vocabulary
+    from pfea_cli.language.grammar import vocabulary
 
     known = {w for phrase in vocabulary() for w in phrase.split()}
     return frozenset(STOP_WORDS | known | {w for v in VERBS for w in v.split()})

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import typer
 
-from pfea_cli import cli_common
-from pfea_cli.cli_common import UserError, console
+from pfea_cli.cli import common as cli_common
+from pfea_cli.cli.common import UserError, console
 
 TOLERANCE_MM = 5.0
 TOLERANCE_DEG = 1.0
@@ -25,7 +25,7 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Move the arm through tilted poses holding a ChArUco board, solve the camera's pose,
         save it for [camera] extrinsics_file."""
-        from pfea_cli.perception import calibrate as cal
+        from pfea_cli.rigs import calibrate as cal
         from pfea_cli.perception.handeye import BoardSpec, CalibrationError, save_extrinsics
 
         cfg = cli_common.load_config()
@@ -68,7 +68,7 @@ def register(app: typer.Typer) -> None:
 
 
 def _calibrate_real(cfg, spec, targets, yes: bool):
-    from pfea_cli.perception import calibrate as cal
+    from pfea_cli.rigs import calibrate as cal
     from pfea_cli.perception.handeye import CalibrationError
     from pfea_cli.perception.realsense import CameraError, RealSenseCamera
     from pfea_cli.robots.arm import ArmError

@@ -10,7 +10,7 @@ from pfea_cli.agent.brain import Brain
 from pfea_cli.agent.loop import AgentLoop, RunResult
 from pfea_cli.agent.rules import RulesBrain
 from pfea_cli.config import Config
-from pfea_cli.sim.rig import Rig, make_rig
+from pfea_cli.rigs.sim_rig import Rig, make_rig
 from pfea_cli.sim.tasks import Task, find_task
 
 log = logging.getLogger(__name__)
@@ -77,7 +77,7 @@ class AgentSession:
         )
         self.gate = None
         if dry_run:
-            from pfea_cli.agent.dry_run import DryRun
+            from pfea_cli.rigs.dry_run import DryRun
 
             self.gate = DryRun(cfg, self.brain, self.rig, lambda line: self._report(line), fallback)
 

@@ -9,7 +9,7 @@ import sys
 import typer
 from rich.markup import escape
 
-from pfea_cli import cli_common
+from pfea_cli.cli import common as cli_common
 
 app = typer.Typer(
     add_completion=False,
@@ -38,18 +38,18 @@ def _register_all() -> None:
     import importlib
 
     for name in (
-        "cli_sim",
-        "cli_agent",
-        "cli_voice",
-        "cli_jaka",
-        "cli_bench",
-        "cli_perception",
-        "cli_calibrate",
+        "sim",
+        "agent",
+        "voice",
+        "jaka",
+        "bench",
+        "perception",
+        "calibrate",
     ):
         try:
-            module = importlib.import_module(f"pfea_cli.{name}")
+            module = importlib.import_module(f"pfea_cli.cli.{name}")
         except ModuleNotFoundError as exc:
-            if exc.name == f"pfea_cli.{name}":
+            if exc.name == f"pfea_cli.cli.{name}":
                 continue  # that area is not built yet
             raise
         module.register(app)

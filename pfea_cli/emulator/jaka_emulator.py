@@ -17,7 +17,7 @@ from collections import deque
 from dataclasses import dataclass
 from typing import Any
 
-from pfea_cli.robots.jaka_emulated_arm import (
+from pfea_cli.emulator.jaka_emulated_arm import (
     MOVE_COMMANDS,
     EmulatedArm,
     fail,
