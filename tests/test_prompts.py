@@ -6,7 +6,7 @@ import re
 
 import pytest
 
-from pfea_cli.agent.brain import SKILL_API
+from pfea_cli.skills.api import SKILL_API
 from pfea_cli.agent.prompts import (
     ROLES,
     PromptError,

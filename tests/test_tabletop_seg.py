@@ -136,7 +136,7 @@ def test_engine_registry_over_a_frame_source(frames):
     assert det.name == "tabletop-seg" and len(det.observe().objects) == 6
     with pytest.raises(engines.EngineError, match="tabletop-seg"):
         engines.build("nope", CFG, source.read, camera)
-    assert {"tabletop-seg", "owlv2", "owl-vit", "clip"} <= set(engines.ENGINES)
+    assert {"tabletop-seg", "owlv2", "owl-vit", "clip"} <= set(engines.FRAME_ENGINES)
 
 
 @pytest.mark.slow

@@ -27,20 +27,3 @@ class Brain(Protocol):
 
     def evaluate(self, plan: Plan, obs: Observation) -> Verdict:
         """Judge the new scene against `plan.expected_outcome` (not the raw instruction)."""
-
-
-# The skill API the converter targets. Docstrings here are the API section of the converter
-# prompt; skills/vlamove.py implements exactly these.
-SKILL_API: dict[str, str] = {
-    "pick_place": "vlamove.pick_place(obj, target): pick up `obj` and put it in/on `target` "
-    "(a container, plate or another object); then return home.",
-    "stack_on": "vlamove.stack_on(obj, base): pick up `obj` and set it squarely on top of `base`.",
-    "pick": "vlamove.pick(obj): grasp `obj` and lift it.",
-    "place": "vlamove.place(target): put the held object in/on `target` and release it.",
-    "home": "vlamove.home(): move the arm to its home pose, out of the camera's view.",
-    "open_gripper": "vlamove.open_gripper(): open the gripper.",
-    "close_gripper": "vlamove.close_gripper(): close the gripper.",
-    "say": "say(text): speak a short sentence to the user.",
-}
-"""Object arguments are phrases naming what the camera sees: 'apple', 'red plate',
-'letter A block', 'hexagon block'."""

@@ -13,8 +13,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from pfea_cli.language import near_miss
 from pfea_cli.agent.brain import Brain, BrainError
+from pfea_cli.language import near_miss
 from pfea_cli.messages import Observation, Plan, Program, SkillResult, Verdict
 from pfea_cli.perception.detect import Detector
 from pfea_cli.skills.sandbox import SandboxError, run_program

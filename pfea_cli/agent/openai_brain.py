@@ -16,11 +16,12 @@ import re
 import time
 from typing import Any
 
-from pfea_cli.agent.brain import SKILL_API, BrainError
+from pfea_cli.agent.brain import BrainError
 from pfea_cli.agent.llm import ChatMessage, ChatModel, OpenAIChat
 from pfea_cli.agent.prompts import Prompts
 from pfea_cli.config import Config
 from pfea_cli.messages import Observation, Plan, Program, Step, Verdict
+from pfea_cli.skills.api import SKILL_API
 from pfea_cli.skills.sandbox import SandboxError, parse_program, strip_fences
 
 log = logging.getLogger(__name__)

@@ -17,9 +17,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from pfea_cli.agent.brain import SKILL_API
 from pfea_cli.config import repo_root
 from pfea_cli.messages import ObjectView, Observation, Step
+from pfea_cli.skills.api import SKILL_API
 
 log = logging.getLogger(__name__)
 

@@ -11,11 +11,11 @@ import json
 import re
 
 from pfea_cli.agent.brain import BrainError
+from pfea_cli.knowledge import catalog as catalog_mod
+from pfea_cli.knowledge import geometry, goals
 from pfea_cli.language.grammar import Intent, ParseError, Selector, parse
 from pfea_cli.messages import ObjectView, Observation, Plan, Program, Step, Verdict
 from pfea_cli.perception.grounding import GroundingError, ground
-from pfea_cli.knowledge import catalog as catalog_mod
-from pfea_cli.knowledge import goals
 
 DEFAULT_DEST = {
     "tool": "box",
@@ -306,7 +306,7 @@ class RulesBrain:
             done = (
                 a is not None
                 and b is not None
-                and (goals.is_in(a, b) if step.skill == "pick_place" else goals.is_on(a, b))
+                and (geometry.is_in(a, b) if step.skill == "pick_place" else geometry.is_on(a, b))
             )
             if step.skill == "stack_on" or (
                 step.skill == "pick_place" and b is not None and not b.is_container

@@ -126,7 +126,7 @@ class WavSource:
         self._closed.set()
 
 
-def _device_arg(device: str) -> Any:
+def device_arg(device: str) -> Any:
     if device == "":
         return None
     return int(device) if device.isdigit() else device
@@ -144,7 +144,7 @@ class DeviceInfo:
 
 
 def list_devices() -> list[DeviceInfo]:
-    sd = _sounddevice()
+    sd = sounddevice_module()
     default_in, default_out = sd.default.device
     out = []
     for i, d in enumerate(sd.query_devices()):
@@ -162,7 +162,7 @@ def list_devices() -> list[DeviceInfo]:
     return out
 
 
-def _sounddevice() -> Any:
+def sounddevice_module() -> Any:
     try:
         import sounddevice as sd
     except OSError as exc:  # PortAudio missing: sounddevice raises OSError at import
@@ -190,14 +190,14 @@ class MicSource:
         self._q.put(indata[:, 0].copy())
 
     def open(self) -> MicSource:
-        sd = _sounddevice()
+        sd = sounddevice_module()
         try:
             self._stream = sd.InputStream(
                 samplerate=self.rate,
                 channels=1,
                 dtype="float32",
                 blocksize=self.blocksize,
-                device=_device_arg(self.device),
+                device=device_arg(self.device),
                 callback=self._callback,
             )
             self._stream.start()

@@ -11,7 +11,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from pfea_cli.audio.capture import AudioError, _device_arg, _sounddevice, resample
+from pfea_cli.audio.capture import AudioError, device_arg, resample, sounddevice_module
 from pfea_cli.messages import AudioChunk
 
 log = logging.getLogger(__name__)
@@ -98,7 +98,7 @@ class SpeakerSink:
                 self._drained.set()
 
     def _open(self) -> None:
-        sd = _sounddevice()
+        sd = sounddevice_module()
         try:
             self._stream = sd.OutputStream(
                 samplerate=self.rate,
@@ -108,7 +108,7 @@ class SpeakerSink:
                 # default, ~9 ms) starve while the simulator holds the CPU
                 blocksize=2048,
                 latency=0.4,
-                device=_device_arg(self.device),
+                device=device_arg(self.device),
                 callback=self._callback,
             )
             self._stream.start()

@@ -20,9 +20,9 @@ import re
 
 from pfea_cli.agent.brain import BrainError
 from pfea_cli.agent.rules import RulesBrain
+from pfea_cli.knowledge.catalog import catalog
 from pfea_cli.language.grammar import find_nouns
 from pfea_cli.messages import ObjectView, Observation, Plan, Program, Step
-from pfea_cli.knowledge.catalog import catalog
 
 AGENTS = ("pfea", "llm-clip", "no-planner", "no-evaluator")
 

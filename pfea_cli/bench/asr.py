@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pfea_cli.language.near_miss import edit_distance
 from pfea_cli.config import Config
+from pfea_cli.language.near_miss import edit_distance
 from pfea_cli.messages import Observation, Utterance
 from pfea_cli.speech import gate
 from pfea_cli.speech.asr import Transcriber
@@ -169,7 +169,7 @@ class Planner:
 
     def observation(self, scene: int) -> Observation:
         if scene not in self._obs:
-            from pfea_cli.cli.common import quiet_stdout
+            from pfea_cli.sim.banner import quiet_stdout
             from pfea_cli.sim.scenes import build_scene
 
             with quiet_stdout():  # pybullet's banner
@@ -184,8 +184,8 @@ class Planner:
         return [o.label for o in self.observation(scene).objects]
 
     def plan_key(self, text: str, scene: int) -> tuple:
-        from pfea_cli.language import near_miss
         from pfea_cli.agent.brain import BrainError
+        from pfea_cli.language import near_miss
 
         obs = self.observation(scene)
         ratio = self.cfg.agent.near_miss_max_ratio

@@ -9,11 +9,11 @@ import zlib
 from typing import Any
 
 from pfea_cli.agent.loop import AgentLoop, RunResult
-from pfea_cli.rigs.session import make_brain
 from pfea_cli.bench.agents import BlindRulesBrain, DirectConverterBrain
 from pfea_cli.config import Config
-from pfea_cli.messages import ObjectView, Plan
 from pfea_cli.knowledge import goals
+from pfea_cli.messages import ObjectView, Plan
+from pfea_cli.rigs.session import make_brain
 from pfea_cli.rigs.sim_rig import make_rig
 from pfea_cli.sim.tasks import Task
 

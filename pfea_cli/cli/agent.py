@@ -10,6 +10,7 @@ from rich.markup import escape
 
 from pfea_cli.cli import common as cli_common
 from pfea_cli.cli.common import UserError, console
+from pfea_cli.sim.banner import quiet_stdout
 
 
 def register(app: typer.Typer) -> None:
@@ -48,7 +49,7 @@ def register(app: typer.Typer) -> None:
         """Carry out INSTRUCTION in a simulated scene; exit 0 when the goal holds, 1 when not."""
         from pfea_cli import config as config_mod
 
-        with cli_common.quiet_stdout():
+        with quiet_stdout():
             from pfea_cli.rigs.session import AgentSession, SessionError
             from pfea_cli.sim.scenes import SceneError
             from pfea_cli.sim.tasks import TaskError, get_task

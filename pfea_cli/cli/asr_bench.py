@@ -9,8 +9,8 @@ from pathlib import Path
 import typer
 from rich.markup import escape
 
-from pfea_cli.cli import common as cli_common
 from pfea_cli import config as config_mod
+from pfea_cli.cli import common as cli_common
 
 console = cli_common.console
 
@@ -35,8 +35,8 @@ def register(app: typer.Typer) -> None:
         noise levels, transcribed with and without the scene's vocabulary."""
         from rich.table import Table
 
-        from pfea_cli.cli.voice import VOICE_ERRORS, _user_errors
         from pfea_cli.bench import asr as bench
+        from pfea_cli.cli.voice import VOICE_ERRORS
         from pfea_cli.speech.asr import build_transcriber
         from pfea_cli.speech.whisper import cache_root
 
@@ -51,7 +51,7 @@ def register(app: typer.Typer) -> None:
             cli_common.fail(f"no voice among {voice}; known: {known}")
         cache_dir = cache or cache_root(cfg.asr) / "asr-bench"
         commands = bench.suite(quick)
-        with _user_errors(*VOICE_ERRORS):
+        with cli_common.user_errors(*VOICE_ERRORS):
             with cli_common.console_err.status("loading the ASR ..."):
                 transcriber = build_transcriber(cfg.asr)
             shown = cli_common.console_err if as_json else console  # --json: stdout is JSON

@@ -25,8 +25,8 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Move the arm through tilted poses holding a ChArUco board, solve the camera's pose,
         save it for [camera] extrinsics_file."""
-        from pfea_cli.rigs import calibrate as cal
         from pfea_cli.perception.handeye import BoardSpec, CalibrationError, save_extrinsics
+        from pfea_cli.rigs import calibrate as cal
 
         cfg = cli_common.load_config()
         spec = BoardSpec()
@@ -68,9 +68,9 @@ def register(app: typer.Typer) -> None:
 
 
 def _calibrate_real(cfg, spec, targets, yes: bool):
-    from pfea_cli.rigs import calibrate as cal
     from pfea_cli.perception.handeye import CalibrationError
     from pfea_cli.perception.realsense import CameraError, RealSenseCamera
+    from pfea_cli.rigs import calibrate as cal
     from pfea_cli.robots.arm import ArmError
     from pfea_cli.robots.jaka import JakaArm
 

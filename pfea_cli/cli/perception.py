@@ -9,8 +9,8 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from pfea_cli.cli import common as cli_common
 from pfea_cli import config as config_mod
+from pfea_cli.cli import common as cli_common
 
 console = cli_common.console
 
@@ -44,7 +44,8 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Render scenes, run the engine, and ground each object's name: precision/recall per
         category, 3D error against the simulator's truth, time per frame."""
-        from pfea_cli.perception.engines import EngineError, bench
+        from pfea_cli.bench.perception import bench
+        from pfea_cli.perception.engines import EngineError
         from pfea_cli.rigs.sim_rig import PerceptionError
         from pfea_cli.sim.scenes import SceneError
 

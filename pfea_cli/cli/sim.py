@@ -16,8 +16,8 @@ import typer
 from rich.markup import escape
 from rich.table import Table
 
-from pfea_cli.cli import common as cli_common
 from pfea_cli import config as config_mod
+from pfea_cli.cli import common as cli_common
 
 console = cli_common.console
 

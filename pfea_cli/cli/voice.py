@@ -11,12 +11,12 @@ from typing import Any
 import typer
 from rich.markup import escape
 
-from pfea_cli.cli import asr_bench as cli_asr_bench
-
-from pfea_cli.cli import common as cli_common
 from pfea_cli import config as config_mod
 from pfea_cli.audio.capture import AudioError
+from pfea_cli.cli import asr_bench as cli_asr_bench
+from pfea_cli.cli import common as cli_common
 from pfea_cli.daemon.control import ControlError
+from pfea_cli.sim.banner import quiet_stdout
 from pfea_cli.speech.asr import AsrError
 from pfea_cli.speech.tts import TtsError
 
@@ -47,8 +47,7 @@ def _status_line(s: Any) -> str:
 
 
 # One-line errors, escaped (UserError is turned into one by cli.py's guard on every command).
-_user_errors = cli_common.user_errors
-_stdout_to_stderr = cli_common.quiet_stdout
+_stdout_to_stderr = quiet_stdout
 
 
 def _agent(cfg: config_mod.Config, scene: int, seed: int, frames: str = "") -> Any:
@@ -109,7 +108,7 @@ def register(app: typer.Typer) -> None:
         from pfea_cli.speech.tts import open_speaker
 
         cfg = cli_common.load_config()
-        with _user_errors(*VOICE_ERRORS):
+        with cli_common.user_errors(*VOICE_ERRORS):
             speaker = open_speaker(voice or cfg.tts.voice, cfg.tts)
             t0 = time.perf_counter()
             audio = speaker.synthesize(text)
@@ -135,7 +134,7 @@ def register(app: typer.Typer) -> None:
 
         from pfea_cli.audio.capture import list_devices
 
-        with _user_errors(*VOICE_ERRORS):
+        with cli_common.user_errors(*VOICE_ERRORS):
             found = list_devices()
         table = Table("#", "name", "in", "out", "rate", "default")
         for d in found:
@@ -169,7 +168,7 @@ def register(app: typer.Typer) -> None:
         from pfea_cli.speech.tts import open_speaker
 
         cfg = _cfg_with(cli_common.load_config(), device, output_device, voice)
-        with _user_errors(*VOICE_ERRORS):
+        with cli_common.user_errors(*VOICE_ERRORS):
             with console.status("loading speech models ..."):
                 transcriber = build_transcriber(cfg.asr)
                 speaker = open_speaker(cfg.tts.voice, cfg.tts)
@@ -231,7 +230,7 @@ def register(app: typer.Typer) -> None:
         from pfea_cli.speech.tts import open_speaker
 
         cfg = _cfg_with(cli_common.load_config(), "", "", voice)
-        with _user_errors(*VOICE_ERRORS):
+        with cli_common.user_errors(*VOICE_ERRORS):
             source = WavSource(
                 file, cfg.audio.rate, cfg.audio.chunk_s, tail_s=cfg.audio.silence_end_s
             )
@@ -292,7 +291,7 @@ def register(app: typer.Typer) -> None:
         from pfea_cli.daemon.control import request, socket_path
 
         cfg = cli_common.load_config()
-        with _user_errors(ControlError):
+        with cli_common.user_errors(ControlError):
             return request(socket_path(cfg.daemon), message, cfg.daemon.socket_timeout_s)
         raise AssertionError("unreachable")
 

@@ -24,10 +24,10 @@ import numpy as np
 import pybullet as p
 
 from pfea_cli.config import Config, JakaSettings
+from pfea_cli.emulator.jaka_emulated_arm import EmulatedArm
 from pfea_cli.perception.camera import save_extrinsics
 from pfea_cli.perception.live_frames import publish
 from pfea_cli.robots.arm import ArmError, Pose
-from pfea_cli.emulator.jaka_emulated_arm import EmulatedArm
 from pfea_cli.sim.world import World
 
 log = logging.getLogger(__name__)

@@ -8,15 +8,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import cv2
 import numpy as np
 
 from pfea_cli.messages import ObjectView
-
-if TYPE_CHECKING:
-    from pfea_cli.perception.tabletop_seg import Plane, Segment
+from pfea_cli.perception.segments import Plane, Segment
 
 TOP_BAND_M = 0.006
 """Points within this of a segment's highest point form its top face."""

@@ -14,9 +14,9 @@ from typing import Protocol
 import cv2
 import numpy as np
 
+from pfea_cli.knowledge.catalog import Entry
 from pfea_cli.messages import ObjectView, Observation
 from pfea_cli.perception.camera import CameraModel
-from pfea_cli.knowledge.catalog import Entry
 
 
 class Detector(Protocol):

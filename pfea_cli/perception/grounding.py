@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import re
 
-from pfea_cli.messages import ObjectView, Observation
 from pfea_cli.knowledge.catalog import CATEGORY_WORDS, catalog
+from pfea_cli.messages import ObjectView, Observation
 
 _ARTICLES = re.compile(r"^(the|a|an|this|that|my)\s+")
 

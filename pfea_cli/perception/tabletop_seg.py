@@ -22,6 +22,7 @@ from pfea_cli.config import PerceptionSettings
 from pfea_cli.messages import ObjectView, Observation
 from pfea_cli.perception.camera import CameraModel
 from pfea_cli.perception.describe import describe_segment, hue_classes
+from pfea_cli.perception.segments import Plane, Segment
 
 log = logging.getLogger(__name__)
 
@@ -42,21 +43,6 @@ GROW_PX = 6
 """Pixels an object found inside a container grows over the container's non-floor pixels."""
 CONTENT_STEP_M = 0.012
 """Inside a container, what rises this far above its floor is an object in it (or a wall)."""
-
-
-@dataclass(frozen=True)
-class Plane:
-    normal: np.ndarray
-    """Unit normal pointing up (towards the camera side)."""
-    offset: float
-    """height(p) = normal . p + offset, metres."""
-
-    def height(self, pts: np.ndarray) -> np.ndarray:
-        return pts @ self.normal + self.offset
-
-    def z_at(self, x: float, y: float) -> float:
-        n = self.normal
-        return float(-(n[0] * x + n[1] * y + self.offset) / n[2]) if abs(n[2]) > 1e-6 else 0.0
 
 
 class PlaneError(RuntimeError):
@@ -119,23 +105,6 @@ def _far_side_of_jumps(depth: np.ndarray, jump_m: float) -> np.ndarray:
             far[:, 1:] |= jump & (d > 0)
             far[:, :-1] |= jump & (d < 0)
     return far
-
-
-@dataclass
-class Segment:
-    """Pixels of one thing standing on the table, with its world points and heights."""
-
-    vs: np.ndarray
-    us: np.ndarray
-    pts: np.ndarray
-    heights: np.ndarray
-    """Metres above the table plane, per point."""
-    floor_m: float = 0.0
-    """Height its bottom rests at (a container's floor for what lies in it)."""
-
-    @property
-    def size(self) -> int:
-        return len(self.vs)
 
 
 @dataclass

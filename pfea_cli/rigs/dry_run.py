@@ -18,8 +18,8 @@ from typing import Any
 from pfea_cli.agent.brain import Brain
 from pfea_cli.agent.loop import AgentLoop, Attempt, RunResult
 from pfea_cli.config import Config, replace
-from pfea_cli.messages import ObjectView, Observation, Plan, Program, Step, Verdict
 from pfea_cli.knowledge import catalog
+from pfea_cli.messages import ObjectView, Observation, Plan, Program, Step, Verdict
 from pfea_cli.rigs.sim_rig import make_detector
 from pfea_cli.sim.world import World
 from pfea_cli.skills.vlamove import Skills

@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from pfea_cli.config import Config
+from pfea_cli.knowledge import catalog
 from pfea_cli.messages import Observation
 from pfea_cli.perception.camera import CameraModel, Intrinsics
 from pfea_cli.perception.detect import Detector, SimMaskDetector
@@ -24,7 +25,6 @@ from pfea_cli.perception.live_frames import LatestFrames, LiveFrame
 from pfea_cli.perception.realsense import CameraError
 from pfea_cli.robots.arm import ArmError
 from pfea_cli.robots.jaka import JakaArm
-from pfea_cli.knowledge import catalog
 from pfea_cli.skills.vlamove import Skills
 
 log = logging.getLogger(__name__)

@@ -6,9 +6,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from pfea_cli.config import Config
-from pfea_cli.messages import SkillResult
-from pfea_cli.perception.detect import Detector, SimMaskDetector
 from pfea_cli.knowledge import goals
+from pfea_cli.messages import SkillResult
+from pfea_cli.perception import engines
+from pfea_cli.perception.detect import Detector, SimMaskDetector
 from pfea_cli.sim.scenes import build_scene
 from pfea_cli.sim.tasks import Task
 from pfea_cli.sim.world import World
@@ -52,14 +53,12 @@ def make_detector(cfg: Config, world: World) -> Detector:
             lambda: {b: world.entries[n] for n, b in world.bodies.items()},
             cfg.perception.min_pixels,
         )
-    try:
-        from pfea_cli.perception import engines
-    except ImportError:
-        engines = None  # type: ignore[assignment]
-    if engines is not None and engine in engines.ENGINES:
-        return engines.ENGINES[engine](cfg, world)
+    if engine in engines.FRAME_ENGINES:
+        # Engines that see only the rendered RGB-D, as they would a real camera's frames.
+        return engines.build(engine, cfg, world.render, world.camera)
     raise PerceptionError(
-        f"unknown perception engine '{engine}'; set [perception] engine = \"sim-mask\""
+        f"unknown perception engine '{engine}'; known: sim-mask, {', '.join(engines.FRAME_ENGINES)} "
+        "(set [perception] engine)"
     )
 
 

@@ -14,11 +14,11 @@ import numpy as np
 import pybullet as p
 
 from pfea_cli.config import Config
+from pfea_cli.knowledge.catalog import Entry
 from pfea_cli.messages import ObjectView
 from pfea_cli.perception.camera import CameraModel
-from pfea_cli.sim.sim_arm import SimArm
 from pfea_cli.sim import objects
-from pfea_cli.knowledge.catalog import Entry
+from pfea_cli.sim.sim_arm import SimArm
 
 log = logging.getLogger(__name__)
 

@@ -17,8 +17,8 @@ import re
 from dataclasses import dataclass
 from typing import Any
 
-from pfea_cli.agent.brain import SKILL_API
 from pfea_cli.messages import SkillResult
+from pfea_cli.skills.api import SKILL_API
 
 log = logging.getLogger(__name__)
 

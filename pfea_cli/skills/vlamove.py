@@ -1,4 +1,4 @@
-"""The vlamove skill library: what generated programs may call (see agent/brain.SKILL_API).
+"""The vlamove skill library: what generated programs may call (see skills/api.SKILL_API).
 
 Skills get an Arm and a Detector, never the simulator. Each one looks (detector), grounds its
 object phrases, moves through the arm (whose safety limits apply to every target), and returns a
@@ -261,7 +261,7 @@ def _wrap(a: float) -> float:
 
 def free_spot(container: ObjectView, obs: Observation, held: ObjectView) -> tuple[float, float]:
     """The point inside the container's footprint farthest from what is already in it."""
-    from pfea_cli.knowledge.goals import _inside, footprint
+    from pfea_cli.knowledge.geometry import footprint, inside
 
     poly = footprint(container)
     r = max(held.aabb_max[0] - held.aabb_min[0], held.aabb_max[1] - held.aabb_min[1]) / 2
@@ -272,12 +272,12 @@ def free_spot(container: ObjectView, obs: Observation, held: ObjectView) -> tupl
     others = [
         o
         for o in obs.objects
-        if o.name not in (container.name, held.name) and _inside(o.position[:2], poly)
+        if o.name not in (container.name, held.name) and inside(o.position[:2], poly)
     ]
     best, best_score = (cx, cy), -1.0
     for gx in np.linspace(min(xs), max(xs), 13):
         for gy in np.linspace(min(ys), max(ys), 13):
-            if not _inside((gx, gy), poly, margin=margin):
+            if not inside((gx, gy), poly, margin=margin):
                 continue
             clear = min(
                 (math.hypot(gx - o.position[0], gy - o.position[1]) for o in others), default=1.0

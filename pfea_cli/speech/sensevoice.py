@@ -17,8 +17,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from pfea_cli.config import AsrSettings
-from pfea_cli.messages import Transcript, Utterance
 from pfea_cli.language import bias
+from pfea_cli.messages import Transcript, Utterance
 from pfea_cli.speech.asr import AsrError
 
 log = logging.getLogger(__name__)
