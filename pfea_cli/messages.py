@@ -46,6 +46,19 @@ class Utterance:
 
 
 @dataclass(frozen=True)
+class AsrHints:
+    """Words a command in front of this scene is likely to use, for the recogniser."""
+
+    prompt: str = ""
+    """Text that reads like what comes before the command (Whisper's initial prompt)."""
+    hotwords: str = ""
+    """Space-separated words to favour (faster-whisper's hotwords)."""
+
+    def __bool__(self) -> bool:
+        return bool(self.prompt or self.hotwords)
+
+
+@dataclass(frozen=True)
 class Transcript:
     text: str
     engine: str

@@ -17,8 +17,10 @@ from voice_fixtures import RATE, ScriptedHandler, piper
 from pfea_cli.audio.capture import WavSource
 from pfea_cli.audio.playback import WavSink, write_wav
 from pfea_cli.config import Config
-from pfea_cli.daemon.loop import Daemon, read_answer
-from pfea_cli.messages import AudioChunk, Transcript
+from pfea_cli.daemon.loop import Daemon
+from pfea_cli.language.bias import asr_hints
+from pfea_cli.language.dialog import read_answer
+from pfea_cli.messages import AsrHints, AudioChunk, Transcript
 
 SURE, UNSURE = -0.3, -1.6
 
@@ -30,10 +32,10 @@ class ScriptedTranscriber:
 
     def __init__(self, *script: tuple[str, float]) -> None:
         self.script = list(script)
-        self.hints: list[tuple[str, ...]] = []
+        self.hints: list[AsrHints | None] = []
 
-    def transcribe(self, utterance, hints=()) -> Transcript:
-        self.hints.append(tuple(hints))
+    def transcribe(self, utterance, hints=None) -> Transcript:
+        self.hints.append(hints)
         text, lp = self.script.pop(0)
         return Transcript(text, self.name, "en", avg_logprob=lp, no_speech_prob=0.01,
                           compression_ratio=1.0, audio_s=utterance.seconds)  # fmt: skip
@@ -97,18 +99,18 @@ def test_unsure_command_then_yes_runs_it(tmp_path) -> None:
     tr = ScriptedTranscriber(("Put the apple on the plate.", UNSURE), ("Yes.", SURE))
     handler = ScriptedHandler()
     d = replay(tmp_path, tr, handler)
-    assert d.questions == ["Did you mean: put the apple on the plate?"]
-    assert handler.commands == ["Put the apple on the plate."] and d.results == [True]
+    assert d.record.questions == ["Did you mean: put the apple on the plate?"]
+    assert handler.commands == ["Put the apple on the plate."] and d.record.results == [True]
     assert "Did you mean: put the apple on the plate?" in d.speech.spoken
-    assert tr.hints[0] == ("apple", "pear", "red plate", "white plate")
+    assert tr.hints[0] == asr_hints(["apple", "pear", "red plate", "white plate"])
 
 
 def test_unsure_command_then_no_cancels(tmp_path) -> None:
     tr = ScriptedTranscriber(("Put the apple on the plate.", UNSURE), ("No.", SURE))
     handler = ScriptedHandler()
     d = replay(tmp_path, tr, handler)
-    assert handler.commands == [] and d.results == [False]
-    assert d.replies == ["Cancelled; nothing moved."]
+    assert handler.commands == [] and d.record.results == [False]
+    assert d.record.replies == ["Cancelled; nothing moved."]
 
 
 def test_unsure_command_then_a_correction_runs_the_correction(tmp_path) -> None:
@@ -124,16 +126,16 @@ def test_unsure_command_and_silence_cancels(tmp_path) -> None:
     tr = ScriptedTranscriber(("Put the apple on the plate.", UNSURE))
     handler = ScriptedHandler()
     d = replay(tmp_path, tr, handler)
-    assert d.questions and handler.commands == [] and d.results == [False]
+    assert d.record.questions and handler.commands == [] and d.record.results == [False]
 
 
 def test_sure_command_is_not_asked_and_the_agent_question_is_answered_by_voice(tmp_path) -> None:
     tr = ScriptedTranscriber(("Put the apple on the plate.", SURE), ("The white one.", UNSURE))
     handler = AskingHandler()
     d = replay(tmp_path, tr, handler)
-    assert d.questions == ["Which plate: the red plate or the white plate?"]
+    assert d.record.questions == ["Which plate: the red plate or the white plate?"]
     assert handler.answers == ["The white one."]  # an answer is never asked back itself
-    assert d.replies == ["I put it on the white plate."] and d.results == [True]
+    assert d.record.replies == ["I put it on the white plate."] and d.record.results == [True]
 
 
 class QuietSource:
@@ -180,6 +182,6 @@ def test_live_question_times_out_or_takes_a_typed_answer(tmp_path, answer) -> No
         runner.join(10.0)
     assert handler.answers == [answer]
     if answer is None:
-        assert took >= 0.6 and d.results == [False] and d.status.question == ""
+        assert took >= 0.6 and d.record.results == [False] and d.status.question == ""
     else:
-        assert d.results == [True] and d.replies == ["I put it on the red plate."]
+        assert d.record.results == [True] and d.record.replies == ["I put it on the red plate."]

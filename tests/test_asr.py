@@ -7,6 +7,7 @@ import pytest
 from voice_fixtures import instruction, stems, utterance, whisper
 
 from pfea_cli.config import AsrSettings
+from pfea_cli.language.bias import asr_hints
 from pfea_cli.speech import whisper as whisper_mod
 from pfea_cli.speech.asr import AsrError, build_transcriber, realtime_factor
 
@@ -43,7 +44,7 @@ def test_transcribes_a_noisy_instruction(model) -> None:
 
 def test_hints_go_in_as_a_prompt_without_leaking_into_the_text() -> None:
     speech = instruction("Put the banana in the bowl.", lead_s=0.3, trail_s=0.3)
-    t = whisper("tiny.en").transcribe(utterance(speech), hints=("banana", "blue bowl"))
+    t = whisper("tiny.en").transcribe(utterance(speech), hints=asr_hints(["banana", "blue bowl"]))
     assert "objects" not in t.text.lower()
     assert stems("banana", "bowl") <= stems(t.text)
 

@@ -1,5 +1,5 @@
-"""Scene-aware ASR biasing and the confidence gate: the prompt Whisper gets, SenseVoice's
-post-correction (only towards visible objects), and pure noise giving no command."""
+"""Scene-aware ASR biasing and the confidence gate: the prompt Whisper gets, near-miss hearing
+(only towards visible objects, for every engine), and pure noise giving no command."""
 
 from __future__ import annotations
 
@@ -8,12 +8,13 @@ from voice_fixtures import RATE, ScriptedHandler, piper, utterance, whisper
 
 from pfea_cli.audio.capture import WavSource
 from pfea_cli.audio.playback import WavSink, write_wav
+from pfea_cli.bench.asr import pink
 from pfea_cli.config import AsrSettings, Config
 from pfea_cli.daemon.loop import Daemon
-from pfea_cli.messages import Transcript
+from pfea_cli.knowledge.catalog import catalog
+from pfea_cli.language import bias, near_miss
+from pfea_cli.messages import ObjectView, Observation, Transcript
 from pfea_cli.speech import gate
-from pfea_cli.language import bias
-from pfea_cli.bench.asr import pink
 from pfea_cli.speech.sensevoice import SenseVoiceTranscriber
 
 SCENE4 = ["apple", "banana", "orange", "pear", "plate", "cup"]
@@ -41,7 +42,7 @@ def test_whisper_gets_the_prompt_and_hotwords_only_with_hints() -> None:
     w.model.transcribe = spy
     try:
         quiet = utterance(np.zeros(RATE, dtype=np.float32))
-        w.transcribe(quiet, SCENE4)
+        w.transcribe(quiet, bias.asr_hints(SCENE4))
         w.transcribe(quiet)
     finally:
         del w.model.transcribe
@@ -50,21 +51,29 @@ def test_whisper_gets_the_prompt_and_hotwords_only_with_hints() -> None:
     assert seen[1]["initial_prompt"] is None and "hotwords" not in seen[1]
 
 
-def test_post_correction_only_towards_visible_objects() -> None:
-    in4 = bias.Vocabulary.from_labels(SCENE4)
-    in5 = bias.Vocabulary.from_labels(SCENE5)
-    assert bias.post_correct("Put the pair on the plate.", in4) == (
-        "Put the pear on the plate.",
-        [("pair", "pear")],
+def _seen(labels: list[str]) -> Observation:
+    by_label = {a: n for n, e in catalog().items() for a in (e.label.lower(), *e.aliases)}
+    return Observation(
+        tuple(
+            ObjectView(by_label[lab], lab, "", "", (0.5, 0.0, 0.0), (0, 0, 0), (0, 0, 0))
+            for lab in labels
+        )
     )
-    # no pear in view: 'pair' stays, and the agent says it does not see a pear
-    assert bias.post_correct("Put the pair on the plate.", in5) == (
-        "Put the pair on the plate.",
+
+
+def test_near_miss_corrects_only_towards_visible_objects() -> None:
+    """What SenseVoice's post-correction did, now done once for every engine by the agent."""
+    in4, in5 = _seen(SCENE4), _seen(SCENE5)
+    text, fixes = near_miss.correct("Put the pair on the plate.", in4, 0.34)
+    assert text == "Put the pear on the plate." and [f.heard for f in fixes] == ["pair"]
+    # no pear in view: 'pair' is read as the absent pear, and the agent says it does not see one
+    assert near_miss.correct("Put the pair on the plate.", in5, 0.34) == (
+        "Put the pear on the plate.",
         [],
     )
     # known words are never corrected, even when they sound like something visible
-    assert bias.post_correct("Place the fruits onto the plate", in4)[1] == []
-    assert bias.post_correct("Put the strawbery on the white plait", in5)[0] == (
+    assert near_miss.correct("Place the fruits onto the plate", in4, 0.34)[1] == []
+    assert near_miss.correct("Put the strawbery on the white plait", in5, 0.34)[0] == (
         "Put the strawberry on the white plate"
     )
 
@@ -88,16 +97,18 @@ def _sensevoice(raw: str) -> SenseVoiceTranscriber:
     return sv
 
 
-def test_sensevoice_transcript_is_corrected_against_the_hints() -> None:
+def test_sensevoice_transcript_is_left_for_the_agent_to_correct() -> None:
     sv = _sensevoice("<|en|><|NEUTRAL|><|Speech|><|woitn|>put the pair on the plate")
     utt = utterance(np.zeros(RATE, dtype=np.float32))
-    assert sv.transcribe(utt, SCENE4).text == "put the pear on the plate"
-    assert sv.transcribe(utt, SCENE5).text == "put the pair on the plate"
-    assert sv.transcribe(utt).text == "put the pair on the plate"
+    hints = bias.asr_hints(SCENE4)
+    assert sv.transcribe(utt, hints).text == "put the pair on the plate"
+    assert near_miss.correct(sv.transcribe(utt, hints).text, _seen(SCENE4), 0.34)[0] == (
+        "put the pear on the plate"
+    )
     noise = _sensevoice("<|nospeech|><|EMO_UNKNOWN|><|Event_UNK|><|woitn|>")
-    assert gate.judge(noise.transcribe(utt, SCENE4), AsrSettings()).action == gate.DROP
+    assert gate.judge(noise.transcribe(utt, hints), AsrSettings()).action == gate.DROP
     bgm = _sensevoice("<|en|><|NEUTRAL|><|BGM|><|woitn|>the")
-    assert gate.judge(bgm.transcribe(utt, SCENE4), AsrSettings()).action == gate.DROP
+    assert gate.judge(bgm.transcribe(utt, hints), AsrSettings()).action == gate.DROP
 
 
 def test_gate_drops_hallucinations_and_asks_when_unsure() -> None:
@@ -134,5 +145,5 @@ def test_pure_noise_gives_no_command(tmp_path) -> None:
     )
     status = d.run()
     assert status.utterances >= 1, "the fan should have triggered the endpointer"
-    assert handler.commands == [] and d.questions == []
-    assert all(j.action == gate.DROP for j in d.judgements), [t.text for t in d.transcripts]
+    assert handler.commands == [] and d.record.questions == []
+    assert all(j.action == gate.DROP for j in d.record.judgements), [t.text for t in d.record.transcripts]

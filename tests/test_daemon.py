@@ -15,7 +15,8 @@ from pfea_cli.daemon import control
 from pfea_cli.audio.capture import WavSource, read_wav, resample
 from pfea_cli.audio.playback import WavSink
 from pfea_cli.config import Config
-from pfea_cli.daemon.loop import Daemon, is_stop
+from pfea_cli.daemon.loop import Daemon
+from pfea_cli.language.dialog import is_stop
 from pfea_cli.messages import AudioChunk
 
 
@@ -61,7 +62,7 @@ def test_replay_runs_each_command_and_speaks_the_replies(tmp_path) -> None:
     status = d.run()
     assert len(handler.commands) == 1
     assert stems("place", "fruits", "plate") <= stems(handler.commands[0])
-    assert d.replies == list(handler.steps) and d.results == [True]
+    assert d.record.replies == list(handler.steps) and d.record.results == [True]
     assert status.state == "stopped" and status.errors == 0
     said, rate = read_wav(tmp_path / "said.wav")
     heard = whisper("tiny.en").transcribe(utterance(resample(said, rate, 16000))).text
@@ -85,7 +86,7 @@ def test_spoken_stop_halts_the_motion_and_socket_drives_the_daemon(tmp_path) -> 
         assert handler.stops >= 1, f"spoken stop not acted on; heard {d.status.heard!r}"
         assert stems("blocks") <= stems(handler.commands[0]), handler.commands
         assert d.wait_idle(10.0)
-        assert d.results == [False]  # the motion was cut short
+        assert d.record.results == [False]  # the motion was cut short
         assert control.request(sock, {"cmd": "shutdown"}) == {"ok": True, "shutting_down": True}
         runner.join(10.0)
         assert not runner.is_alive()
@@ -111,7 +112,7 @@ def test_failures_are_spoken_and_the_daemon_goes_on(tmp_path) -> None:
         status = control.request(sock, {"cmd": "status"})["status"]
         assert status["errors"] == 1 and "planner is unreachable" in status["last_error"]
         assert status["commands"] == 2
-        assert d.results == [False, True]
+        assert d.record.results == [False, True]
         assert "That failed: the planner is unreachable" in d.speech.spoken
         with pytest.raises(control.ControlError, match="unknown request"):
             control.request(sock, {"cmd": "dance"})
@@ -125,7 +126,7 @@ def test_failures_are_spoken_and_the_daemon_goes_on(tmp_path) -> None:
         busy = control.request(sock, {"cmd": "send", "text": "Pick up the apple."})
         assert busy["accepted"] is False and "busy" in busy["reason"]
         assert control.request(sock, {"cmd": "send", "text": "Stop!"})["stopped"] is True
-        assert d.wait_idle(10.0) and d.results == [False, True, False]
+        assert d.wait_idle(10.0) and d.record.results == [False, True, False]
     finally:
         d.shutdown()
         runner.join(10.0)
@@ -136,7 +137,7 @@ def test_asr_error_is_reported_not_fatal(tmp_path) -> None:
     class Broken:
         name = "broken"
 
-        def transcribe(self, utterance, hints=()):
+        def transcribe(self, utterance, hints=None):
             raise RuntimeError("model file truncated")
 
     wav = instruction_wav(tmp_path / "in.wav", "Pick up the apple.", "Pick up the pear.")
@@ -185,5 +186,5 @@ def test_speak_steps_off_speaks_only_the_summary(tmp_path) -> None:
     finally:
         d.shutdown()
         runner.join(10.0)
-    assert d.replies == list(handler.steps)
+    assert d.record.replies == list(handler.steps)
     assert d.speech.spoken == ["All done."]

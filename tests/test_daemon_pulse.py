@@ -93,7 +93,7 @@ def test_listen_on_the_null_sink_carries_out_a_command_and_ignores_its_own_voice
         assert d.wait_idle(20.0)
         assert d.speech.spoken == list(handler.steps)  # played into the sink the mic records
         time.sleep(2.6)  # long enough for an echo to have ended as an utterance
-        assert d.status.utterances == 1, d.transcripts
+        assert d.status.utterances == 1, d.record.transcripts
         assert len(handler.commands) == 1
         lat = d.status.latency_s
         assert 0 < lat["endpoint_to_reply"] < 10
@@ -116,7 +116,7 @@ def test_pfea_stop_and_shutdown_over_the_socket_while_it_moves(tmp_path, pulse) 
         assert "acting" in cli(cfg_path, "status")
         assert "stop sent" in cli(cfg_path, "stop")
         assert handler.stops == 1
-        assert d.wait_idle(10.0) and d.results == [False]
+        assert d.wait_idle(10.0) and d.record.results == [False]
         assert "shutting down" in cli(cfg_path, "shutdown")
         runner.join(15.0)
         assert not runner.is_alive()

@@ -7,14 +7,13 @@ CLI, spoken by the daemon). Generated code only ever runs through skills/sandbox
 from __future__ import annotations
 
 import logging
-import re
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from pfea_cli.agent.brain import Brain, BrainError
-from pfea_cli.language import near_miss
+from pfea_cli.language import dialog, near_miss
 from pfea_cli.messages import Observation, Plan, Program, SkillResult, Verdict
 from pfea_cli.perception.detect import Detector
 from pfea_cli.skills.sandbox import SandboxError, run_program
@@ -23,7 +22,6 @@ log = logging.getLogger(__name__)
 
 Report = Callable[[str], None]
 Ask = Callable[[str], "str | None"]
-YES = frozenset({"yes", "y", "yeah", "yep", "sure", "ok", "okay", "correct", "right"})
 
 
 @dataclass
@@ -129,12 +127,17 @@ class AgentLoop:
             result.brain = self.brain.name
             return self._timed(result, stage, lambda: fn(self.brain))
 
-    def run(self, instruction: str) -> RunResult:
+    def run(self, instruction: str, seen: Observation | None = None) -> RunResult:
+        """`seen`: an observation of the scene as it is now, already taken (the daemon's look
+        before transcribing), used for the first attempt instead of observing again."""
         result = RunResult(instruction, brain=self.brain.name)
         self.stopped = False
         feedback = ""
         for attempt_no in range(1, self.max_attempts + 1):
-            obs: Observation = self._timed(result, "observe", self.detector.observe)
+            if attempt_no == 1 and seen is not None:
+                obs = seen
+            else:
+                obs = self._timed(result, "observe", self.detector.observe)
             if attempt_no == 1 and self.near_miss_max_ratio > 0:
                 instruction, fixes = near_miss.correct(instruction, obs, self.near_miss_max_ratio)
                 for fix in fixes:
@@ -212,23 +215,12 @@ class AgentLoop:
         answer = self.ask(plan.message[:1].upper() + plan.message[1:]) if self.ask else None
         if not answer:
             return None
-        words = set(re.findall(r"[a-z]+", answer.lower()))
-        if words & YES and len(words) <= 3:
-            choice = plan.choices[0]
-        else:
-            scored = [(len(words & set(c.lower().split())), c) for c in plan.choices]
-            best = max(score for score, _ in scored)
-            winners = [c for score, c in scored if score == best]
-            if best == 0 or len(winners) > 1:
-                self.report(f"I still don't know which one you mean by '{answer}'; nothing moved.")
-                return None
-            choice = winners[0]
+        choice = dialog.pick_choice(answer, plan.choices)
+        if choice is None:
+            self.report(f"I still don't know which one you mean by '{answer}'; nothing moved.")
+            return None
         phrase = plan.ambiguous or choice.split()[-1]
-        matches = list(re.finditer(rf"\b(?:the |a |an )?{re.escape(phrase)}\b", instruction, re.I))
-        if not matches:
-            return f"{instruction} (the {choice})"
-        m = matches[-1]
-        return f"{instruction[: m.start()]}the {choice}{instruction[m.end() :]}"
+        return dialog.substitute_choice(instruction, phrase, choice)
 
     def _execute(
         self, result: RunResult, attempt: Attempt, obs: Observation, feedback: str

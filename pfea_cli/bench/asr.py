@@ -20,9 +20,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from rapidfuzz.distance import Levenshtein
 
 from pfea_cli.config import Config
-from pfea_cli.language.near_miss import edit_distance
+from pfea_cli.language.bias import asr_hints
 from pfea_cli.messages import Observation, Utterance
 from pfea_cli.speech import gate
 from pfea_cli.speech.asr import Transcriber
@@ -154,7 +155,7 @@ def norm_words(text: str) -> list[str]:
 def word_errors(ref: str, hyp: str) -> tuple[int, int]:
     """(substitutions + deletions + insertions, reference words)."""
     r, h = norm_words(ref), norm_words(hyp)
-    return edit_distance(r, h), len(r)
+    return Levenshtein.distance(r, h), len(r)
 
 
 class Planner:
@@ -304,7 +305,7 @@ def run(
                     seed = int(hashlib.sha1(f"{c.id}|{v.name}|{snr}".encode()).hexdigest()[:8], 16)
                     samples = compose(synth.speech(v, c.text), snr, noise, seed + k)
                     utt = Utterance(samples, RATE, 0.0, len(samples) / RATE)
-                    hints = planner.labels(c.scene) if bias else ()
+                    hints = asr_hints(planner.labels(c.scene)) if bias else None
                     t = transcriber.transcribe(utt, hints)
                     _score(row, c, t, cfg, planner, clean[c.id])
                 rows.append(row)

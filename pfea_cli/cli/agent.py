@@ -50,8 +50,7 @@ def register(app: typer.Typer) -> None:
         from pfea_cli import config as config_mod
 
         with quiet_stdout():
-            from pfea_cli.rigs.session import AgentSession, SessionError
-            from pfea_cli.sim.scenes import SceneError
+            from pfea_cli.rigs.open import OpenError, open_session, rehearses
             from pfea_cli.sim.tasks import TaskError, get_task
 
         cfg = cli_common.load_config()
@@ -68,42 +67,35 @@ def register(app: typer.Typer) -> None:
             if not as_json:
                 console.print(f"[cyan]pfea[/cyan] {escape(line)}", highlight=False)
 
-        rig, rehearse = None, False
-        if (arm or cfg.arm.kind) == "jaka":
-            from pfea_cli.rigs.real_rig import RigError, make_real_rig
-
+        arm = arm or cfg.arm.kind
+        cfg = config_mod.replace(cfg, "arm", kind=arm)
+        if arm == "jaka":
             cfg = config_mod.replace(
                 cfg, "jaka", host=host or cfg.jaka.host, command_port=port or cfg.jaka.command_port
             )
             if calibration:
                 cfg = config_mod.replace(cfg, "camera", extrinsics_file=calibration)
-            rehearse = dry_run or cfg.arm.require_dry_run
-            try:
-                rig = make_real_rig(cfg, frames or None)
-            except RigError as exc:
-                raise UserError(str(exc)) from None
-        elif (arm or cfg.arm.kind) != "sim":
-            raise UserError(f"unknown arm '{arm or cfg.arm.kind}'; use --arm sim or jaka", True)
+        elif arm != "sim":
+            raise UserError(f"unknown arm '{arm}'; use --arm sim or jaka", True)
+        rehearse = rehearses(cfg, dry_run)
         try:
-            session = AgentSession(
+            session = open_session(
                 cfg,
                 scene,
                 seed,
                 task=the_task,
                 brain=brain or None,
+                frames=frames or None,
                 gui=gui,
+                dry_run=dry_run,
                 report=report,
-                rig=rig,
-                dry_run=rehearse,
             )
-        except (SessionError, SceneError) as exc:
-            if rig is not None:
-                rig.close()
-            raise UserError(str(exc), usage=True) from None
+        except OpenError as exc:
+            raise UserError(str(exc), usage=arm == "sim") from None
         with session:
             if not as_json:
                 where = f"scene {scene} (seed {seed})"
-                if rig is not None:
+                if arm == "jaka":
                     where = f"JAKA at {cfg.jaka.host}:{cfg.jaka.command_port}" + (
                         ", dry run first" if rehearse else ""
                     )

@@ -51,37 +51,12 @@ _stdout_to_stderr = quiet_stdout
 
 
 def _agent(cfg: config_mod.Config, scene: int, seed: int, frames: str = "") -> Any:
-    with _stdout_to_stderr():
-        try:
-            from pfea_cli.rigs import session
-        except ImportError as exc:
-            raise cli_common.UserError(
-                f"the agent is not available ({exc}); `pfea say` and `pfea devices` work without it"
-            ) from None
-        expected = getattr(session, "SessionError", ())
-        rig = None
-        if cfg.arm.kind == "jaka":  # a real arm: "stop" reaches JakaArm.stop via the session
-            from pfea_cli.rigs.real_rig import RigError, make_real_rig
+    """The agent session the daemon hands commands to."""
+    from pfea_cli.daemon.build import open_handler
+    from pfea_cli.rigs.open import OpenError
 
-            try:
-                rig = make_real_rig(cfg, frames or None)
-            except RigError as exc:
-                raise cli_common.UserError(escape(str(exc))) from None
-        try:
-            return session.AgentSession(
-                cfg,
-                scene=scene,
-                seed=seed,
-                rig=rig,
-                dry_run=rig is not None and cfg.arm.require_dry_run,
-            )
-        except expected as exc:  # one line naming the fix (unknown brain, missing key ...)
-            raise cli_common.UserError(escape(str(exc))) from None
-
-
-def _hints(handler: Any) -> Any:
-    hints = getattr(handler, "hints", None)
-    return hints if callable(hints) else None
+    with _stdout_to_stderr(), cli_common.user_errors(OpenError):
+        return open_handler(cfg, scene, seed, frames or None)
 
 
 def _cfg_with(cfg: config_mod.Config, device: str, output_device: str, voice: str):
@@ -160,43 +135,22 @@ def register(app: typer.Typer) -> None:
         ),
     ) -> None:
         """Run the voice daemon until `pfea shutdown`, Ctrl-C or SIGTERM."""
-        from pfea_cli.audio.capture import MicSource, WavSource
-        from pfea_cli.audio.playback import default_sink
+        from pfea_cli.daemon.build import Wiring, build_daemon
         from pfea_cli.daemon.control import socket_path
-        from pfea_cli.daemon.loop import Daemon
-        from pfea_cli.speech.asr import build_transcriber
-        from pfea_cli.speech.tts import open_speaker
 
         cfg = _cfg_with(cli_common.load_config(), device, output_device, voice)
         with cli_common.user_errors(*VOICE_ERRORS):
-            with console.status("loading speech models ..."):
-                transcriber = build_transcriber(cfg.asr)
-                speaker = open_speaker(cfg.tts.voice, cfg.tts)
             handler = _agent(
                 cfg,
                 cfg.daemon.scene if scene < 0 else scene,
                 cfg.daemon.seed if seed < 0 else seed,
                 frames,
             )
-            source = (
-                WavSource(wav, cfg.audio.rate, cfg.audio.chunk_s, speed=1.0, tail_s=3.0)
-                if wav
-                else MicSource(cfg.audio.device, cfg.audio.rate, cfg.audio.chunk_s)
-            )
-            if isinstance(source, MicSource):
-                source.open()
-            sink = default_sink(cfg.audio.output_device, out, gap_s=cfg.tts.gap_s)
-            sock = socket_path(cfg.daemon)
-            with console.status("starting") as live:
-                daemon = Daemon(
+            with console.status("loading speech models ...") as live:
+                daemon = build_daemon(
                     cfg,
-                    source,
-                    transcriber,
-                    speaker,
-                    sink,
                     handler,
-                    socket_path=sock,
-                    hints=_hints(handler),
+                    Wiring(wav=wav, out=out, frames=frames or None),
                     on_status=lambda s: live.update(_status_line(s)),
                 )
                 previous = {
@@ -204,7 +158,8 @@ def register(app: typer.Typer) -> None:
                     for sig in (signal.SIGINT, signal.SIGTERM)
                 }
                 console.print(
-                    f"control socket {sock}; `pfea send TEXT`, `pfea stop`, `pfea shutdown`"
+                    f"control socket {socket_path(cfg.daemon)}; "
+                    "`pfea send TEXT`, `pfea stop`, `pfea shutdown`"
                 )
                 try:
                     status = daemon.run()  # a microphone never ends; a --wav does
@@ -223,33 +178,18 @@ def register(app: typer.Typer) -> None:
         as_json: bool = typer.Option(False, "--json", help="print the result as JSON"),
     ) -> None:
         """One WAV through endpoint -> ASR -> agent -> TTS, replies written to --out."""
-        from pfea_cli.audio.capture import WavSource
-        from pfea_cli.audio.playback import WavSink
-        from pfea_cli.daemon.loop import Daemon
-        from pfea_cli.speech.asr import build_transcriber
-        from pfea_cli.speech.tts import open_speaker
+        from pfea_cli.daemon.build import Wiring, build_daemon
 
         cfg = _cfg_with(cli_common.load_config(), "", "", voice)
         with cli_common.user_errors(*VOICE_ERRORS):
-            source = WavSource(
-                file, cfg.audio.rate, cfg.audio.chunk_s, tail_s=cfg.audio.silence_end_s
-            )
-            transcriber = build_transcriber(cfg.asr)
-            speaker = open_speaker(cfg.tts.voice, cfg.tts)
             handler = _agent(
                 cfg, cfg.daemon.scene if scene < 0 else scene, cfg.daemon.seed if seed < 0 else seed
             )
-            daemon = Daemon(
-                cfg,
-                source,
-                transcriber,
-                speaker,
-                WavSink(out, gap_s=cfg.tts.gap_s),
-                handler,
-                hints=_hints(handler),
-                sequential=True,
+            daemon = build_daemon(
+                cfg, handler, Wiring(wav=file, out=out, replay=True, control_socket=False)
             )
             status = daemon.run()
+        rec = daemon.record
         result = {
             "file": str(file),
             "out": str(out),
@@ -264,24 +204,24 @@ def register(app: typer.Typer) -> None:
                     "gate": j.action,
                     "gate_reason": j.reason,
                 }
-                for t, j in zip(daemon.transcripts, daemon.judgements)
+                for t, j in zip(rec.transcripts, rec.judgements)
             ],
-            "questions": daemon.questions,
-            "replies": daemon.replies,
-            "results": daemon.results,
-            "success": bool(daemon.results) and all(daemon.results),
+            "questions": rec.questions,
+            "replies": rec.replies,
+            "results": rec.results,
+            "success": bool(rec.results) and all(rec.results),
             "errors": status.errors,
             "last_error": status.last_error,
         }
         if as_json:
             console.print_json(json.dumps(result))
         else:
-            for t, j in zip(daemon.transcripts, daemon.judgements):
+            for t, j in zip(rec.transcripts, rec.judgements):
                 why = f" [dim]({j.action}: {escape(j.reason)})[/dim]" if j.reason else ""
                 console.print(f"heard: [italic]{escape(t.text)}[/italic]{why}")
-            for q in daemon.questions:
+            for q in rec.questions:
                 console.print(f"asked: {escape(q)}")
-            for r in daemon.replies:
+            for r in rec.replies:
                 console.print(f"said:  {r}")
             console.print(f"{'success' if result['success'] else 'not done'}; replies in {out}")
         if not result["success"]:

@@ -14,126 +14,30 @@ no answer within `[daemon] ask_timeout_s` cancels, and nothing moves.
 
 from __future__ import annotations
 
-import inspect
 import logging
-import queue
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 from pfea_cli.audio.capture import Source
 from pfea_cli.audio.endpoint import Endpointer, State
 from pfea_cli.audio.playback import Sink
 from pfea_cli.config import Config
 from pfea_cli.daemon.control import ControlServer
-from pfea_cli.messages import Transcript, Utterance
+from pfea_cli.daemon.dialog import Dialog
+from pfea_cli.daemon.handler import CommandHandler, takes_ask
+from pfea_cli.daemon.record import LISTEN_KEEP, Record
+from pfea_cli.daemon.status import Status
+from pfea_cli.language.bias import asr_hints
+from pfea_cli.language.dialog import is_stop
+from pfea_cli.messages import Utterance
 from pfea_cli.speech import gate
 from pfea_cli.speech.asr import Transcriber
 from pfea_cli.speech.tts import Speaker, SpeechQueue
 
 log = logging.getLogger(__name__)
-
-FILLER = {
-    "now",
-    "please",
-    "pfea",
-    "the",
-    "arm",
-    "robot",
-    "it",
-    "right",
-    "ok",
-    "okay",
-    "hey",
-    "oh",
-    "wait",
-    "that",
-    "moving",
-    "everything",
-    "all",
-}
-YES = frozenset({"yes", "yeah", "yep", "yup", "sure", "ok", "okay", "correct", "right", "exactly"})
-NO = frozenset({"no", "nope", "nah", "cancel", "never", "mind", "wrong", "not"})
-Ask = Callable[[str], "str | None"]
-
-
-class CommandHandler(Protocol):
-    def handle(self, text: str, report: Callable[[str], None], ask: Ask | None = None) -> bool:
-        """Carry out one instruction; call report(one-line message) for each step and the
-        summary; call ask(question) for an answer (None: none came, cancel without moving);
-        return whether it succeeded. Handlers without `ask` are called without it."""
-
-    def stop(self) -> None:
-        """Halt the current motion now (called from another thread)."""
-
-
-def words(text: str) -> list[str]:
-    return "".join(c.lower() if c.isalnum() else " " for c in text).split()
-
-
-def is_stop(text: str, stop_words: Sequence[str]) -> bool:
-    """'Stop!', 'stop now please', 'halt the arm' -- but not 'stop the music then pick ...'."""
-    ws = words(text)
-    stops = set(stop_words)
-    return bool(ws) and any(w in stops for w in ws) and all(w in stops or w in FILLER for w in ws)
-
-
-def read_answer(text: str | None) -> tuple[str, str]:
-    """An answer to "Did you mean: ...?": ('yes', ''), ('no', ''), or ('other', the command in
-    it: 'no, put the pear on the plate' -> 'put the pear on the plate')."""
-    ws = words(text or "")
-    if not ws:
-        return "no", ""
-    filler = FILLER | {"please", "i", "did", "do", "meant", "mean", "said", "sir", "thanks"}
-    if all(w in YES or w in filler for w in ws) and any(w in YES for w in ws):
-        return "yes", ""
-    if all(w in NO or w in filler for w in ws) and any(w in NO for w in ws):
-        return "no", ""
-    rest = (text or "").strip()
-    while True:  # 'No, I said put ...', 'Yes. Put ...': the command after the yes/no
-        head = rest.split(None, 1)
-        if len(head) == 2 and words(head[0]) and words(head[0])[0] in YES | NO | {"i", "said"}:
-            rest = head[1].lstrip(" ,.!")
-            continue
-        return "other", rest
-
-
-def _takes_ask(handler: Any) -> bool:
-    try:
-        params = inspect.signature(handler.handle).parameters
-    except (TypeError, ValueError):
-        return False
-    return "ask" in params or any(p.kind is p.VAR_KEYWORD for p in params.values())
-
-
-@dataclass
-class Status:
-    state: str = "starting"
-    """calibrating / listening / hearing / thinking / acting / speaking / stopped."""
-    noise_dbfs: float | None = None
-    threshold_dbfs: float | None = None
-    level_dbfs: float = -120.0
-    heard: str = ""
-    """Last transcript."""
-    command: str = ""
-    """Command being (or last) carried out."""
-    last_reply: str = ""
-    question: str = ""
-    """The question waiting for an answer; empty when none."""
-    utterances: int = 0
-    commands: int = 0
-    errors: int = 0
-    last_error: str = ""
-    latency_s: dict[str, float] = field(default_factory=dict)
-    """Last per-stage latencies, seconds: transcribe, handle, endpoint_to_reply (endpoint fired ->
-    first reply audible), speech_end_to_reply (the same plus the endpoint's silence)."""
-
-    def to_dict(self) -> dict[str, Any]:
-        return asdict(self)
-
 
 class Daemon:
     """calibrate -> wait for speech -> transcribe -> handler -> speak -> listen, until shutdown."""
@@ -168,16 +72,20 @@ class Daemon:
         self._thinking = False
         self._worker: threading.Thread | None = None
         self._reply_clock: float | None = None
-        self._answers: queue.Queue[str | None] | None = None
-        """Set while a question waits: the next thing heard (or typed) goes here."""
         self._source_done = threading.Event()
-        self._takes_ask = _takes_ask(handler)
-        self.transcripts: list[Transcript] = []
-        self.judgements: list[gate.Judgement] = []
-        self.replies: list[str] = []
-        self.questions: list[str] = []
-        self.results: list[bool] = []
+        self._takes_ask = takes_ask(handler)
+        self.record = Record(keep=None if sequential else LISTEN_KEEP)
         self.speech = SpeechQueue(speaker, sink, self._on_speaking, self._on_speech_error)
+        self.dialog = Dialog(
+            say=self.speech.say,
+            wait_said=self.speech.wait,
+            answer_timeout_s=cfg.daemon.ask_timeout_s,
+            say_timeout_s=cfg.tts.timeout_s,
+            hearing=self._hearing,
+            ended=lambda: self._shutdown.is_set()
+            or (self._source_done.is_set() and not self._thinking),
+            on_question=self._on_question,
+        )
         self.control = ControlServer(socket_path, self.dispatch) if socket_path else None
 
     # -- status ----------------------------------------------------------------------------------
@@ -252,7 +160,7 @@ class Daemon:
         """What the handler calls for each step: spoken (queued) and shown. With
         `tts.speak_steps` off only the last report of a command (its summary) is spoken."""
         self._note(last_reply=message)
-        self.replies.append(message)
+        self.record.replies.append(message)
         if message.strip() and self.cfg.tts.speak_steps:
             self.speech.say(message)
 
@@ -264,9 +172,9 @@ class Daemon:
             return {"accepted": False, "reason": "empty command"}
         if is_stop(text, self.cfg.daemon.stop_words):
             self.stop_motion(origin)
-            self._answer(None)
+            self.dialog.answer(None)
             return {"accepted": True, "stopped": True}
-        if self._answer(text):
+        if self.dialog.answer(text):
             return {"accepted": True, "answer": True}
         if not self._busy.acquire(blocking=False):
             busy = self.status.command
@@ -284,89 +192,44 @@ class Daemon:
 
     # -- questions -------------------------------------------------------------------------------
 
-    def _answer(self, text: str | None) -> bool:
-        """Hand `text` to the question waiting for it; False when none waits."""
-        with self._lock:
-            answers = self._answers
-        if answers is None:
-            return False
-        answers.put(text)
-        return True
-
     def _hearing(self) -> bool:
         return self._thinking or self.endpointer.state in (State.SPEAKING, State.TRAILING)
 
-    def ask(self, question: str) -> str | None:
-        """Speak `question` and return the next utterance's transcript (what the handler and the
-        low-confidence check call, from the worker thread). None when nothing was said within
-        `[daemon] ask_timeout_s` of the question's end, or the audio ended: cancel, don't move."""
-        answers: queue.Queue[str | None] = queue.Queue()
-        self.questions.append(question)
-        log.info("asking: %s", question)
-        # Queued before the answer slot opens: replay reads on once both are true, and the
-        # echo gate must already be holding for the question when the answer's audio comes.
-        self.speech.say(question)
-        with self._lock:
-            self._answers = answers
-        self._note(question=question, last_reply=question)
-        try:
-            self.speech.wait(self.cfg.tts.timeout_s)  # the clock starts once it has been said
-            deadline = time.monotonic() + self.cfg.daemon.ask_timeout_s
-            while True:
-                try:
-                    answer = answers.get(timeout=0.05)
-                    log.info("answer: %r", answer)
-                    return answer
-                except queue.Empty:
-                    pass
-                if self._shutdown.is_set() or (self._source_done.is_set() and not self._thinking):
-                    break
-                if time.monotonic() >= deadline and not self._hearing():
-                    break
-            try:
-                return answers.get_nowait()
-            except queue.Empty:
-                log.info("no answer within %.1f s; cancelled", self.cfg.daemon.ask_timeout_s)
-                return None
-        finally:
-            with self._lock:
-                self._answers = None
+    def _on_question(self, question: str) -> None:
+        if question:
+            self.record.questions.append(question)
+            self._note(question=question, last_reply=question)
+        else:
             self._note(question="")
 
-    def _confirmed(self, text: str) -> str | None:
-        """Ask back an unsure transcript: the command to run, or None (no, or no answer)."""
-        said = text.rstrip(".?! ")
-        said = said[:1].lower() + said[1:] if said[:2] != "I " else said
-        kind, rest = read_answer(self.ask(f"Did you mean: {said}?"))
-        if kind == "yes":
-            return text
-        if kind == "other" and rest:
-            return rest
-        return None
+    def ask(self, question: str) -> str | None:
+        """Speak `question`; the next utterance's transcript, or None (no answer: cancel).
+        What the handler and the low-confidence check call, from the worker thread."""
+        return self.dialog.ask(question)
 
     def _run_command(self, text: str, confirm: bool = False) -> None:
         t0 = time.perf_counter()
         try:
             self._publish(force=True)
             if confirm:
-                confirmed = self._confirmed(text)
+                confirmed = self.dialog.confirm(text)
                 if confirmed is None:
                     self.report("Cancelled; nothing moved.")
-                    self.results.append(False)
+                    self.record.results.append(False)
                     return
                 if confirmed != text:
                     log.info("corrected command: %s", confirmed)
                     with self._lock:
                         self.status.command = confirmed
                 text = confirmed
-            first = len(self.replies)
+            first = len(self.record.replies)
             if self._takes_ask:
                 ok = self.handler.handle(text, self.report, ask=self.ask)
             else:
                 ok = self.handler.handle(text, self.report)
-            self.results.append(bool(ok))
-            if not self.cfg.tts.speak_steps and len(self.replies) > first:
-                self.speech.say(self.replies[-1])
+            self.record.results.append(bool(ok))
+            if not self.cfg.tts.speak_steps and len(self.record.replies) > first:
+                self.speech.say(self.record.replies[-1])
             log.info(
                 "command %s after %.2f s: %s",
                 "succeeded" if ok else "failed",
@@ -375,7 +238,7 @@ class Daemon:
             )
         except Exception as exc:  # the agent's failure is reported; the daemon goes on
             log.debug("handler raised", exc_info=True)
-            self.results.append(False)
+            self.record.results.append(False)
             self._error(f"That failed: {exc}")
         finally:
             with self._lock:
@@ -420,7 +283,7 @@ class Daemon:
         endpoint_clock = time.monotonic()
         try:
             t = self.transcriber.transcribe(
-                utt, self.hints() if self.cfg.asr.bias_with_scene else ()
+                utt, asr_hints(self.hints()) if self.cfg.asr.bias_with_scene else None
             )
         except Exception as exc:
             self._error(f"I could not transcribe that: {exc}")
@@ -438,9 +301,9 @@ class Daemon:
         with self._lock:
             self.status.utterances += 1
             self.status.latency_s["transcribe"] = round(took, 3)
-        self.transcripts.append(t)
+        self.record.transcripts.append(t)
         verdict = gate.judge(t, self.cfg.asr)
-        self.judgements.append(verdict)
+        self.record.judgements.append(verdict)
         self._note(heard=t.text)
         if verdict.action == gate.DROP:
             log.info("ignored (%s): %r", verdict.reason, t.text)
@@ -448,7 +311,7 @@ class Daemon:
         if not self._busy.locked():
             self._reply_clock = endpoint_clock
         # An answer is taken as heard: asking back the answer to a question helps nobody.
-        unsure = verdict.action == gate.CONFIRM and self._answers is None
+        unsure = verdict.action == gate.CONFIRM and not self.dialog.waiting
         if unsure:
             log.info("asking back (%s): %r", verdict.reason, t.text)
         self.submit(t.text, origin="voice", confirm=unsure)
@@ -460,7 +323,7 @@ class Daemon:
         question, until the question has been said (the next utterance is the answer)."""
         end = time.monotonic() + timeout_s
         while time.monotonic() < end:
-            if self._answers is not None and self.speech.wait(0.05):
+            if self.dialog.waiting and self.speech.wait(0.05):
                 return
             if self.wait_idle(timeout_s=0.05):
                 return

@@ -3,8 +3,8 @@
 The vocabulary is built from the labels of what the camera sees (`handler.hints()`): the objects'
 head words, their categories and colours, the containers, and the command verbs. Whisper gets it
 as its initial prompt ("On the table: apple, banana, pear, plate. Put, place, stack ...") and as
-hotwords; SenseVoice, which takes no prompt, gets its transcript corrected against the object
-words instead (only towards objects in view: 'pair' becomes 'pear' only when a pear is visible).
+hotwords (`asr_hints`). Engines that take no prompt (SenseVoice) get nothing here: the agent's
+near-miss hearing (language/near_miss.py) corrects every transcript towards what is in view.
 """
 
 from __future__ import annotations
@@ -13,14 +13,13 @@ import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from pfea_cli.language.near_miss import STOP_WORDS, edit_distance, phonetic_key
+from pfea_cli.language.near_miss import STOP_WORDS
+from pfea_cli.messages import AsrHints
 
 VERBS = ("put", "place", "stack", "move", "pick up", "sort", "organize", "store", "pack")
 """Command verbs the rules brain understands, most common first (the prompt's second sentence)."""
 _GENERIC = {"block", "bag", "bar", "item", "object", "thing"}
 _CONTAINER_WORDS = {"bowl", "box", "plate", "dish"}
-_MAX_RATIO = 0.34
-"""Post-correction: edit distance allowed, as a share of the longer word (near_miss's default)."""
 
 
 @dataclass(frozen=True)
@@ -90,39 +89,9 @@ def hotwords(vocab: Vocabulary) -> str:
     return " ".join(vocab.words)
 
 
-def _close(heard: str, word: str) -> bool:
-    d = edit_distance(heard, word)
-    n = max(len(word), len(heard))
-    return d <= _MAX_RATIO * n or (phonetic_key(heard) == phonetic_key(word) and d <= 0.5 * n)
-
-
-def _protected() -> frozenset[str]:
-    """Words never corrected: function words, and every word the rules brain knows (an absent
-    object the user named must stay absent: 'I don't see a pear')."""
-    from pfea_cli.language.grammar import vocabulary
-
-    known = {w for phrase in vocabulary() for w in phrase.split()}
-    return frozenset(STOP_WORDS | known | {w for v in VERBS for w in v.split()})
-
-
-def post_correct(text: str, vocab: Vocabulary) -> tuple[str, list[tuple[str, str]]]:
-    """Replace each unknown word that sounds or spells like exactly one visible object word;
-    the corrected text and the (heard, taken) pairs."""
-    if not vocab.words:
-        return text, []
-    protected = _protected()
-    fixes: list[tuple[str, str]] = []
-    out = []
-    for token in re.findall(r"[A-Za-z']+|[^A-Za-z']+", text):
-        low = token.lower()
-        if len(low) < 3 or low in protected or not low.isalpha():
-            out.append(token)
-            continue
-        hits = {w for w in vocab.words if _close(low, w)}
-        if len(hits) == 1:
-            taken = hits.pop()
-            fixes.append((token, taken))
-            out.append(taken.capitalize() if token[:1].isupper() else taken)
-        else:
-            out.append(token)
-    return "".join(out), fixes
+def asr_hints(labels: Sequence[str]) -> AsrHints:
+    """What the recogniser gets for a scene whose visible objects have these labels: Whisper's
+    initial prompt and hotwords (engines that take no prompt ignore them; near-miss hearing in
+    the agent corrects their transcripts towards what is visible, once, for every engine)."""
+    vocab = Vocabulary.from_labels(labels)
+    return AsrHints(prompt=whisper_prompt(vocab), hotwords=hotwords(vocab))

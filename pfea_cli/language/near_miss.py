@@ -8,8 +8,9 @@ the user really named stays absent ("I don't see a pear").
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
 from dataclasses import dataclass
+
+from rapidfuzz.distance import Levenshtein
 
 from pfea_cli.language.grammar import vocabulary
 from pfea_cli.messages import Observation
@@ -62,20 +63,9 @@ def phonetic_key(word: str) -> str:
     return re.sub(r"(.)\1+", r"\1", key)
 
 
-def edit_distance(a: Sequence[object], b: Sequence[object]) -> int:
-    """Levenshtein distance between two strings (letters) or word lists (words)."""
-    prev = list(range(len(b) + 1))
-    for i, ca in enumerate(a, 1):
-        cur = [i]
-        for j, cb in enumerate(b, 1):
-            cur.append(min(prev[j] + 1, cur[j - 1] + 1, prev[j - 1] + (ca != cb)))
-        prev = cur
-    return prev[-1]
-
-
 def _close(heard: str, word: str, key: str, max_ratio: float) -> bool:
     """Spelled alike, or sounding alike and not spelled wildly apart ('bananna' is not 'bin')."""
-    d = edit_distance(heard, word)
+    d = Levenshtein.distance(heard, word)
     n = max(len(word), len(heard))
     return d <= max_ratio * n or (phonetic_key(word) == key and d <= 0.5 * n)
 
@@ -95,8 +85,9 @@ def _visible_words(obs: Observation) -> dict[str, str]:
     return out
 
 
-def correct(text: str, obs: Observation, max_ratio: float = 0.34) -> tuple[str, list[Correction]]:
-    """Replace unknown words that match exactly one visible object; return the text and notes."""
+def correct(text: str, obs: Observation, max_ratio: float) -> tuple[str, list[Correction]]:
+    """Replace unknown words that match exactly one visible object; return the text and notes.
+    `max_ratio`: edit distance allowed, as a share of the longer word ([agent] near_miss_max_ratio)."""
     known = vocabulary()
     known_words = {w for phrase in known for w in phrase.split()}
     visible = _visible_words(obs)
@@ -115,11 +106,11 @@ def correct(text: str, obs: Observation, max_ratio: float = 0.34) -> tuple[str, 
             fixes.append(Correction(token, label))
             out.append(word)
             continue
-        absent = {
-            value: phrase
-            for phrase, (kind, value) in known.items()
-            if kind == "name" and " " not in phrase and phonetic_key(phrase) == key
-        }
+        absent: dict[str, str] = {}  # catalog name -> its shortest one-word phrase
+        for phrase, (kind, value) in known.items():
+            if kind == "name" and " " not in phrase and phonetic_key(phrase) == key:
+                if value not in absent or len(phrase) < len(absent[value]):
+                    absent[value] = phrase
         # Sounds like exactly one known object that is not in view: use its name so the planner
         # says plainly that it is not there ('I don't see a pear'), never a visible stand-in.
         out.append(min(absent.values(), key=len) if len(absent) == 1 and not labels else token)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -10,10 +11,14 @@ from pfea_cli.agent.brain import Brain
 from pfea_cli.agent.loop import AgentLoop, RunResult
 from pfea_cli.agent.rules import RulesBrain
 from pfea_cli.config import Config
+from pfea_cli.messages import Observation
 from pfea_cli.rigs.sim_rig import Rig, make_rig
 from pfea_cli.sim.tasks import Task, find_task
 
 log = logging.getLogger(__name__)
+
+SEEN_MAX_AGE_S = 10.0
+"""A look taken for ASR biasing serves the next command if it is at most this old."""
 
 BRAINS = ("rules", "openai")
 
@@ -75,6 +80,7 @@ class AgentSession:
             fallback=fallback,
             near_miss_max_ratio=cfg.agent.near_miss_max_ratio,
         )
+        self._seen: tuple[float, Observation] | None = None
         self.gate = None
         if dry_run:
             from pfea_cli.rigs.dry_run import DryRun
@@ -84,14 +90,21 @@ class AgentSession:
     def run(self, instruction: str, ask: Callable[[str], str | None] | None = None) -> RunResult:
         """`ask` puts a question to the user (ambiguity) and returns the answer, or None."""
         self.loop.ask = ask
+        seen, self._seen = self._seen, None
+        fresh = seen is not None and time.monotonic() - seen[0] <= SEEN_MAX_AGE_S
         try:
-            return (self.gate or self.loop).run(instruction)
+            if self.gate is not None:
+                return self.gate.run(instruction)
+            return self.loop.run(instruction, seen=seen[1] if fresh and seen else None)
         finally:
             self.loop.ask = None
 
     def hints(self) -> list[str]:
-        """Labels of what the camera sees now: vocabulary to bias speech recognition with."""
-        return [o.label for o in self.loop.detector.observe().objects]
+        """Labels of what the camera sees now: vocabulary to bias speech recognition with. The
+        observation is kept for the command that follows, so perception runs once per command."""
+        obs = self.loop.detector.observe()
+        self._seen = (time.monotonic(), obs)
+        return [o.label for o in obs.objects]
 
     def true_goal_problems(self, instruction: str) -> list[str] | None:
         """Problems with the simulator's true state for the matching paper task (None: no task)."""

@@ -9,11 +9,10 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import logging
-from collections.abc import Sequence
 from typing import Protocol
 
 from pfea_cli.config import AsrSettings
-from pfea_cli.messages import Transcript, Utterance
+from pfea_cli.messages import AsrHints, Transcript, Utterance
 
 log = logging.getLogger(__name__)
 
@@ -25,8 +24,9 @@ class AsrError(RuntimeError):
 class Transcriber(Protocol):
     name: str
 
-    def transcribe(self, utterance: Utterance, hints: Sequence[str] = ()) -> Transcript:
-        """Text of one utterance. `hints` are words likely to be said (visible objects)."""
+    def transcribe(self, utterance: Utterance, hints: AsrHints | None = None) -> Transcript:
+        """Text of one utterance. `hints`: words likely to be said, from the caller (engines
+        that take no prompt ignore them)."""
 
 
 # name -> (module, class, the packages it needs)

@@ -13,12 +13,10 @@ import json
 import logging
 import re
 import time
-from collections.abc import Sequence
 from pathlib import Path
 
 from pfea_cli.config import AsrSettings
-from pfea_cli.language import bias
-from pfea_cli.messages import Transcript, Utterance
+from pfea_cli.messages import AsrHints, Transcript, Utterance
 from pfea_cli.speech.asr import AsrError
 
 log = logging.getLogger(__name__)
@@ -127,8 +125,9 @@ class SenseVoiceTranscriber:
         log.info("loaded SenseVoice %s in %.1f s", model, time.perf_counter() - t0)
         self.last_raw = ""
 
-    def transcribe(self, utterance: Utterance, hints: Sequence[str] = ()) -> Transcript:
-        # SenseVoice takes no prompt: the hints correct its transcript afterwards instead.
+    def transcribe(self, utterance: Utterance, hints: AsrHints | None = None) -> Transcript:
+        # SenseVoice takes no prompt: the hints are unused; the agent's near-miss hearing
+        # corrects the transcript towards what is visible.
         if utterance.rate != 16000:
             raise AsrError(f"SenseVoice needs 16 kHz audio, got {utterance.rate} Hz")
         t0 = time.perf_counter()
@@ -150,10 +149,6 @@ class SenseVoiceTranscriber:
         self.last_raw = raw
         lang, emo, event = read_tags(raw)
         text = "".join(c for c in self._post(raw) if c not in EMOJI).strip()
-        if hints:
-            text, fixes = bias.post_correct(text, bias.Vocabulary.from_labels(hints))
-            for heard, taken in fixes:
-                log.info("post-correction: heard %r, taking %r (visible)", heard, taken)
         return Transcript(
             text=text,
             engine=self.name,

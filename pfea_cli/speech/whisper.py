@@ -17,12 +17,10 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Sequence
 from pathlib import Path
 
 from pfea_cli.config import AsrSettings
-from pfea_cli.language import bias
-from pfea_cli.messages import Transcript, Utterance
+from pfea_cli.messages import AsrHints, Transcript, Utterance
 from pfea_cli.speech.asr import AsrError
 
 log = logging.getLogger(__name__)
@@ -148,24 +146,24 @@ class WhisperTranscriber:
         # hotwords arrived in faster-whisper 1.0.2; older installs get the prompt alone
         self.has_hotwords = "hotwords" in inspect.signature(self.model.transcribe).parameters
 
-    def transcribe(self, utterance: Utterance, hints: Sequence[str] = ()) -> Transcript:
+    def transcribe(self, utterance: Utterance, hints: AsrHints | None = None) -> Transcript:
         if utterance.rate != 16000:
             raise AsrError(
                 f"Whisper needs 16 kHz audio, got {utterance.rate} Hz; set [audio] rate = 16000"
             )
         lang = self.settings.language
         language = "en" if self.english_only else (None if lang in ("", "auto") else lang)
-        vocab = bias.Vocabulary.from_labels(hints)
+        hints = hints or AsrHints()
         extra = {}
-        if vocab and self.settings.hotwords and self.has_hotwords:
-            extra["hotwords"] = bias.hotwords(vocab)
+        if hints.hotwords and self.settings.hotwords and self.has_hotwords:
+            extra["hotwords"] = hints.hotwords
         t0 = time.perf_counter()
         try:
             segments, info = self.model.transcribe(
                 utterance.samples,
                 language=language,
                 beam_size=self.settings.beam_size,
-                initial_prompt=bias.whisper_prompt(vocab) or None,
+                initial_prompt=hints.prompt or None,
                 **extra,
                 # no sampling fallback: the same audio always gives the same command
                 temperature=0.0,

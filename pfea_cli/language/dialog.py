@@ -1,0 +1,97 @@
+"""The one dialog vocabulary: yes / no / stop / filler words, and how an answer is read.
+
+Used by every ask-back turn — the daemon's "Did you mean: ...?" for an unsure transcript and the
+agent's "Which plate: the red plate or the white plate?" — so both hear "yeah" and "nope" alike.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+
+FILLER = frozenset(
+    {
+        "now",
+        "please",
+        "pfea",
+        "the",
+        "arm",
+        "robot",
+        "it",
+        "right",
+        "ok",
+        "okay",
+        "hey",
+        "oh",
+        "wait",
+        "that",
+        "moving",
+        "everything",
+        "all",
+    }
+)
+"""Words that may surround a stop word without making it a command ('stop now please')."""
+YES = frozenset(
+    {"yes", "y", "yeah", "yep", "yup", "sure", "ok", "okay", "correct", "right", "exactly"}
+)
+NO = frozenset({"no", "nope", "nah", "cancel", "never", "mind", "wrong", "not"})
+_ANSWER_FILLER = FILLER | {"please", "i", "did", "do", "meant", "mean", "said", "sir", "thanks"}
+
+
+def words(text: str) -> list[str]:
+    """Lower-case alphanumeric words of `text`."""
+    return "".join(c.lower() if c.isalnum() else " " for c in text).split()
+
+
+def is_stop(text: str, stop_words: Sequence[str]) -> bool:
+    """'Stop!', 'stop now please', 'halt the arm' -- but not 'stop the music then pick ...'."""
+    ws = words(text)
+    stops = set(stop_words)
+    return bool(ws) and any(w in stops for w in ws) and all(w in stops or w in FILLER for w in ws)
+
+
+def read_answer(text: str | None) -> tuple[str, str]:
+    """An answer to a yes/no question: ('yes', ''), ('no', ''), or ('other', the command in
+    it: 'no, put the pear on the plate' -> 'put the pear on the plate'). Silence reads as no."""
+    ws = words(text or "")
+    if not ws:
+        return "no", ""
+    if all(w in YES or w in _ANSWER_FILLER for w in ws) and any(w in YES for w in ws):
+        return "yes", ""
+    if all(w in NO or w in _ANSWER_FILLER for w in ws) and any(w in NO for w in ws):
+        return "no", ""
+    rest = (text or "").strip()
+    while True:  # 'No, I said put ...', 'Yes. Put ...': the command after the yes/no
+        head = rest.split(None, 1)
+        if len(head) == 2 and words(head[0]) and words(head[0])[0] in YES | NO | {"i", "said"}:
+            rest = head[1].lstrip(" ,.!")
+            continue
+        return "other", rest
+
+
+def pick_choice(answer: str | None, choices: Sequence[str]) -> str | None:
+    """The choice an answer to "Which X: A or B?" names: 'yes' takes the first reading, 'the red
+    one' the choice sharing most words; None when it names none or several equally (or no)."""
+    if not answer or not choices:
+        return None
+    kind, _ = read_answer(answer)
+    if kind == "yes":
+        return choices[0]
+    if kind == "no":
+        return None
+    said = set(words(answer))
+    scored = [(len(said & set(words(c))), c) for c in choices]
+    best = max(score for score, _ in scored)
+    winners = [c for score, c in scored if score == best]
+    if best == 0 or len(winners) > 1:
+        return None
+    return winners[0]
+
+
+def substitute_choice(instruction: str, phrase: str, choice: str) -> str:
+    """The instruction with the (last) ambiguous `phrase` replaced by 'the <choice>'."""
+    matches = list(re.finditer(rf"\b(?:the |a |an )?{re.escape(phrase)}\b", instruction, re.I))
+    if not matches:
+        return f"{instruction} (the {choice})"
+    m = matches[-1]
+    return f"{instruction[: m.start()]}the {choice}{instruction[m.end() :]}"
