@@ -2,7 +2,7 @@
 # Start a PulseAudio server with a 16 kHz mono null sink 'pfea' whose monitor is the default
 # source, so sounddevice (PortAudio -> ALSA 'pulse' plugin) has real input and output devices.
 # Idempotent. Needs: apt-get install pulseaudio pulseaudio-utils libasound2-plugins libportaudio2
-# Tests find the server through PFEA_PULSE_DIR (default /tmp/pfea-pulse), see tests/voice_fixtures.py.
+# Tests find the server through PFEA_PULSE_DIR (default /tmp/pfea-pulse), see tests/support/voice.py.
 set -euo pipefail
 
 dir="${PFEA_PULSE_DIR:-/tmp/pfea-pulse}"
