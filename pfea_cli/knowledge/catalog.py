@@ -72,6 +72,10 @@ class Entry:
     fixture: bool = False
     """Part of the furniture (a desk mat): static, never picked, not reported as an object."""
     aliases: tuple[str, ...] = ()
+    tags: tuple[str, ...] = ()
+    """What it is for / like ('edible', 'bathroom', 'curve'): the words of [tags]."""
+    supports: bool = False
+    """Something can be set on top of it (blocks, a bar of soap); not a bag, not a fruit."""
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -93,6 +97,8 @@ class Entry:
 
     def attributes(self) -> dict[str, Any]:
         a: dict[str, Any] = {"container": self.container, "shape": self.shape}
+        a["tags"] = self.tags
+        a["supports"] = self.supports or self.container
         if self.sides is not None:
             a["sides"] = self.sides
             a["corners"] = self.sides
@@ -115,6 +121,8 @@ _KNOWN = {
     "container",
     "fixture",
     "aliases",
+    "tags",
+    "supports",
     "size",
     "radius",
     "height",
@@ -157,22 +165,40 @@ def _entry(name: str, raw: dict[str, Any], colors: dict[str, list[float]]) -> En
         container=bool(raw.get("container", False)),
         fixture=bool(raw.get("fixture", False)),
         aliases=tuple(raw.get("aliases", ())),
+        tags=tuple(raw.get("tags", ())),
+        supports=bool(raw.get("supports", False)),
     )
 
 
-def load_catalog(path: Path = CATALOG_PATH) -> dict[str, Entry]:
+def _read(path: Path) -> dict[str, Any]:
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise CatalogError(f"{path}: {exc}") from None
+
+
+def load_catalog(path: Path = CATALOG_PATH) -> dict[str, Entry]:
+    data = _read(path)
     colors = data.get("colors", {})
     objects = data.get("objects", {})
-    return {name: _entry(name, raw, colors) for name, raw in objects.items()}
+    known_tags = set(data.get("tags", {}))
+    entries = {name: _entry(name, raw, colors) for name, raw in objects.items()}
+    for e in entries.values():
+        unknown = set(e.tags) - known_tags
+        if unknown:
+            raise CatalogError(f"catalog object '{e.name}': tags {sorted(unknown)} not in [tags]")
+    return entries
 
 
 @lru_cache(maxsize=1)
 def catalog() -> dict[str, Entry]:
     return load_catalog()
+
+
+@lru_cache(maxsize=1)
+def tag_phrases(path: Path = CATALOG_PATH) -> dict[str, str]:
+    """Phrase -> tag, from the catalog's [tags] table ('eat' -> 'edible')."""
+    return {ph: tag for tag, phrases in _read(path).get("tags", {}).items() for ph in phrases}
 
 
 def get(name: str) -> Entry:

@@ -1,0 +1,417 @@
+"""One clause -> actions: what verb, which objects, where to ('put X in Y', 'X goes in Y',
+'don't touch X', 'do the same with Y', 'pick up X' ... 'put it in Y'). Stacks and lines are read
+in language/stacking.py."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from pfea_cli.language import stacking
+from pfea_cli.language.clauses import dest_index
+from pfea_cli.language.frames import Action, Keep, LineUp, Pick, Place, Ref, Stack, Unclear
+from pfea_cli.language.lexicon import (
+    CORRECTION,
+    DOABLE_RELATIONS,
+    KEEP_VERBS,
+    TABLE_WORDS,
+    UNSUPPORTED_VERBS,
+)
+from pfea_cli.language.phrases import parse_ref
+from pfea_cli.language.tokens import Token
+
+_TIDY = frozenset({"tidy", "tidy up", "tidy away", "put away", "clean up", "clear", "clear up",
+                   "organize", "sort", "sort out", "pack", "pack away", "store", "stow",
+                   "collect", "gather"})  # fmt: skip
+_SUBJECT_VERBS = frozenset({"goes", "go", "belongs", "belong"})
+_REPEAT = frozenset({"do the same", "the same", "same", "same goes", "same thing", "likewise"})
+_TOO = frozenset({"too", "as well", "also", "again"})
+_RELATION_WORDS = {"under": "under", "above": "on top of", "against": "against",
+                   "away_from": "away from", "before": "before"}  # fmt: skip
+
+
+@dataclass
+class Mention:
+    ref: Ref
+    taken: bool = False
+
+
+@dataclass
+class Context:
+    verb_kind: str = ""
+    objects: Ref | None = None
+    dest: tuple[Ref, ...] = ()
+    relation: str = ""
+    last: Action | None = None
+    mentions: list[Mention] = field(default_factory=list)
+
+
+def is_stack_clause(toks: list[Token]) -> bool:
+    verb = next((t for t in toks if t.kind == "VERB"), None)
+    return verb is not None and stacking.is_stack_verb(verb, toks)
+
+
+def is_between_open(toks: list[Token]) -> bool:
+    """'between the plate' (its 'and the box' still to come)."""
+    rels = [t for t in toks if t.kind == "REL"]
+    return bool(rels) and rels[-1].value == "between" and not any(
+        t.kind == "CONJ" for t in toks[toks.index(rels[-1]) :]
+    )
+
+
+def is_keep_clause(toks: list[Token]) -> bool:
+    verb = next((t for t in toks if t.kind == "VERB"), None)
+    return verb is not None and verb.text in ("leave", "keep") and dest_index(toks) is None
+
+
+def says_too(toks: list[Token]) -> bool:
+    return any(t.text in _TOO for t in toks) or _repeat_marker(toks) is not None
+
+
+def _repeat_marker(toks: list[Token]) -> int | None:
+    """'do the same with', 'same for', 'the same goes for', 'likewise', 'so does'."""
+    for k, t in enumerate(toks):
+        nxt = toks[k + 1].text if k + 1 < len(toks) else ""
+        prev = toks[k - 1].text if k else ""
+        if t.text in ("do the same", "same goes", "likewise"):
+            return k
+        if t.text in ("the same", "same", "same thing") and (
+            nxt in ("with", "for", "to", "goes") or prev in ("do", "and", "then") or k == 0
+        ):
+            return k
+        if t.text == "so" and nxt in ("does", "do"):
+            return k
+    return None
+
+
+def _use(toks: list[Token]) -> None:
+    for t in toks:
+        t.used = True
+
+
+def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
+    lead = next((t for t in toks if not t.function), None)
+    if lead is not None and lead.text == "but" and any(t.kind == "VERB" for t in toks):
+        lead.used = True  # '..., but leave the cup where it is'
+    toks = _corrected(toks)
+    _refuse_non_commands(toks)
+    keep = _negated_keep(toks)
+    if keep is not None:
+        return _done(ctx, keep)
+    verb = next((t for t in toks if t.kind == "VERB"), None)
+    rep = _repeat_marker(toks)
+    if rep is not None and (verb is None or toks.index(verb) >= rep or "repeat" in verb.value):
+        return _repeat(toks, rep, ctx)
+    if verb is None:
+        return _verbless(toks, ctx)
+    verb.used = True
+    if verb.text in ("leave", "keep") and _keeps(toks):
+        return _done(ctx, _keep(toks, verb))
+    if stacking.is_stack_verb(verb, toks):
+        return _done(ctx, stacking.parse_stack(toks, verb, ctx.objects))
+    if stacking.is_line_verb(verb, toks):
+        return _done(ctx, stacking.parse_line(toks, verb, ctx.objects))
+    return _done(ctx, _place(toks, verb, ctx))
+
+
+def _done(ctx: Context, action: Action) -> list[Action]:
+    ctx.last = action
+    if not isinstance(action, Keep):
+        ctx.objects = action.objects
+    if isinstance(action, Place):
+        ctx.dest, ctx.relation, ctx.verb_kind = action.dest or ctx.dest, action.relation, "place"
+    elif isinstance(action, Stack):
+        ctx.verb_kind = "stack"
+        ctx.dest = (action.base,) if action.base else ctx.dest
+    elif isinstance(action, Pick):
+        ctx.verb_kind = ctx.verb_kind or "place"
+    return [action]
+
+
+def _refuse_non_commands(toks: list[Token]) -> None:
+    head = next((t for t in toks if not t.function and t.kind != "NEG"), None)
+    if head is None:
+        return
+    if head.kind == "QUESTION":
+        _use(toks)
+        raise Unclear("I can't answer questions; I can move things: say for example "
+                      "'put the apple on the plate'")  # fmt: skip
+    if head.kind == "UNSUP" or (head.kind == "TAG" and head.text in UNSUPPORTED_VERBS):
+        _use(toks)
+        raise Unclear(f"I can't {head.text} things; I can put them in, on or next to others, "
+                      "stack them, or line them up", (head.text,))  # fmt: skip
+
+
+def _negated_keep(toks: list[Token]) -> Keep | None:
+    """'don't touch the cup', 'do not move the blocks', 'never put the gum in the box'."""
+    for k, t in enumerate(toks[:-1]):
+        if t.kind != "NEG" or t.text in ("no", "not", "nothing", "none"):
+            continue
+        verb = next((u for u in toks[k + 1 : k + 3] if u.kind in ("VERB", "WORD")), None)
+        if verb is None or not (verb.text in KEEP_VERBS or verb.kind == "VERB"):
+            continue
+        rest = toks[toks.index(verb) + 1 :]
+        di = dest_index(rest)
+        ref = parse_ref(rest[:di] if di is not None else rest)
+        if ref is None:
+            return None
+        _use([t, verb])
+        if di is not None:
+            _use(rest[di:])  # 'don't put the gum in the box': it stays where it is
+        return Keep(ref, " ".join(u.text for u in toks))
+    return None
+
+
+def _keeps(toks: list[Token]) -> bool:
+    """'leave X', 'leave X alone / where it is / on the table', not 'leave X on the plate'."""
+    di = dest_index(toks)
+    if di is None:
+        return True
+    after = [t for t in toks[di + 1 :] if t.kind not in ("DET",)]
+    return bool(after) and (after[0].text in TABLE_WORDS or after[0].text in ("it", "there"))
+
+
+def _keep(toks: list[Token], verb: Token) -> Keep:
+    rest = toks[toks.index(verb) + 1 :]
+    stop = next((k for k, t in enumerate(rest) if t.kind in ("KEEPW", "REL")), len(rest))
+    ref = parse_ref(rest[:stop])
+    if ref is None:
+        raise Unclear("leave what where it is? Say for example 'leave the cup where it is'")
+    _use([t for t in rest[stop:] if t.kind in ("KEEPW", "REL", "LOC", "DET", "FILLER")])
+    return Keep(ref, " ".join(t.text for t in toks))
+
+
+def _corrected(toks: list[Token]) -> list[Token]:
+    """'put the soap in the box, sorry, I meant the sponge' / '..., no, on the hexagon':
+    what follows the correction replaces the object or the destination it matches."""
+    marks = [k for k, t in enumerate(toks) if t.text in CORRECTION and k > 0]
+    if not marks:
+        return toks
+    k = marks[0]
+    j = k
+    while j < len(toks) and (toks[j].text in CORRECTION or toks[j].kind == "PUNCT"):
+        j += 1
+    left, right = toks[:k], toks[j:]
+    if not right or parse_ref(_copy(right)) is None and right[0].kind != "REL":
+        return toks
+    _use(toks[k:j])
+    di = dest_index(left)
+    if right[0].kind == "REL":
+        out = (left[:di] if di is not None else left) + right
+    elif di is not None and _container_words(right):
+        out = left[: di + 1] + right
+    else:
+        verb = next((n for n, t in enumerate(left) if t.kind == "VERB"), -1)
+        tail = left[di:] if di is not None else []
+        out = left[: verb + 1] + right + tail
+    _use([t for t in left if t not in out])
+    return out
+
+
+def _copy(toks: list[Token]) -> list[Token]:
+    return [Token(t.text, t.kind, t.value, t.index) for t in toks]
+
+
+def _container_words(toks: list[Token]) -> bool:
+    from pfea_cli.knowledge.catalog import catalog
+
+    for t in toks:
+        if t.kind == "NAME":
+            return all(catalog()[n].container for n in t.value)
+        if t.kind == "CAT":
+            return t.value in ("bowl", "plate", "box")
+    return False
+
+
+def _repeat(toks: list[Token], at: int, ctx: Context) -> list[Action]:
+    """'then do the same with the banana', 'so does the wrench', 'same for the blue one'."""
+    if ctx.last is None:
+        raise Unclear("do the same as what? Say the whole instruction")
+    _use(toks[: at + 1] + [t for t in toks if t.text in ("does", "do", "with", "for", "to")])
+    ref = parse_ref([t for t in toks[at + 1 :] if not t.used])
+    if ref is None:
+        raise Unclear("do the same with what?")
+    return _done(ctx, _with_objects(ctx.last, ref))
+
+
+def _with_objects(action: Action, ref: Ref) -> Action:
+    from dataclasses import replace
+
+    if isinstance(action, Keep):
+        return Keep(ref, action.text)
+    return replace(action, objects=ref)  # type: ignore[type-var]
+
+
+def _verbless(toks: list[Token], ctx: Context) -> list[Action]:
+    """'and the blocks in the box', 'then the cookie', 'the hammer goes in the box' (the verb
+    after its subject is read in _place), or a bare mention ('the clip and the eraser, ...')."""
+    di = dest_index(toks)
+    if di is not None:
+        if ctx.verb_kind == "stack":
+            return _done(ctx, stacking.parse_stack(toks, None, ctx.objects))
+        return _done(ctx, _place(toks, None, ctx))
+    ref = parse_ref(toks)
+    if ref is None:
+        return []
+    if ctx.last is not None and not isinstance(ctx.last, Keep):
+        _use([t for t in toks if t.text in _TOO])
+        return _done(ctx, _with_objects(ctx.last, ref))
+    ctx.mentions.append(Mention(ref))
+    return []
+
+
+_PARTICLES = frozenset({"out", "away", "up", "down", "back", "off"})
+
+
+def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
+    di = dest_index(toks)
+    start = toks.index(verb) + 1 if verb is not None else 0
+    obj_toks = toks[start:di] if di is not None else toks[start:]
+    before = [t for t in toks[: max(0, start - 1)] if not t.function]
+    if verb is not None and before and not [t for t in obj_toks if not t.function]:
+        obj_toks = toks[: start - 1]  # 'everything except the soap goes on the white plate'
+    while obj_toks and obj_toks[-1].text in _PARTICLES:  # 'share the fruit out between ...'
+        obj_toks[-1].used = True
+        obj_toks = obj_toks[:-1]
+    if verb is not None and verb.text in _TIDY and _is_table(obj_toks):
+        _use(obj_toks)  # 'clear the table': everything on it
+        objects = Ref(words="everything", generic=True, plural=True, location="table")
+    else:
+        obj_toks, alternatives = _alternative_dest(obj_toks, di, toks)
+        objects = _objects(obj_toks, ctx, verb)
+        if alternatives is not None:
+            return Place(objects, "in", alternatives, text=" ".join(t.text for t in toks))
+    if di is None:
+        return _no_dest(objects, verb, toks)
+    rel = toks[di]
+    rel.used = True
+    return _destination(objects, rel, toks[di + 1 :], ctx)
+
+
+def _is_table(toks: list[Token]) -> bool:
+    content = [t for t in toks if not t.function]
+    return len(content) == 1 and content[0].text in TABLE_WORDS
+
+
+def _alternative_dest(
+    obj_toks: list[Token], di: int | None, toks: list[Token]
+) -> tuple[list[Token], tuple[Ref, ...] | None]:
+    """'put the apple on the plate or in the box': two destinations, either will do."""
+    if di is None or not obj_toks or not obj_toks[-1].is_("CONJ", "or"):
+        return obj_toks, None
+    rel = next((k for k in range(len(obj_toks) - 1, -1, -1) if obj_toks[k].kind == "REL"), None)
+    if rel is None:
+        return obj_toks, None
+    first = parse_ref(obj_toks[rel + 1 : -1], pronouns=False)
+    second = parse_ref(toks[di + 1 :], pronouns=False)
+    if first is None or second is None:
+        return obj_toks, None
+    _use([obj_toks[rel], obj_toks[-1], toks[di]])
+    return obj_toks[:rel], (first, second)
+
+
+def _objects(obj_toks: list[Token], ctx: Context, verb: Token | None) -> Ref:
+    ref = parse_ref(obj_toks)
+    unknown = [t.text for t in obj_toks if t.kind == "WORD"]
+    if ref is None and unknown:
+        _use(obj_toks)
+        said = " ".join(unknown)
+        raise Unclear(f"I don't know what '{said}' is; I can see and move the objects on the "
+                      "table (say 'what do you see' to hear them)", tuple(unknown))  # fmt: skip
+    if ref is None:
+        if ctx.objects is not None and verb is None:
+            return ctx.objects
+        what = "it" if verb is None else f"{verb.text}"
+        raise Unclear(f"what should I {what}? Say which objects, e.g. 'the apple'")
+    if ref.pronoun:
+        ref = _antecedent(ref, ctx)
+    return ref
+
+
+def _antecedent(ref: Ref, ctx: Context) -> Ref:
+    for m in reversed(ctx.mentions):
+        if not m.taken:
+            m.taken = True
+            return m.ref
+    if ctx.objects is None:
+        raise Unclear("put what? I don't know what 'it' means here; name the object")
+    return ctx.objects
+
+
+def _no_dest(objects: Ref, verb: Token | None, toks: list[Token]) -> Action:
+    if verb is not None and "pick" in verb.value and verb.text not in _TIDY:
+        return Pick(objects, " ".join(t.text for t in toks))
+    return Place(objects, "in", (), text=" ".join(t.text for t in toks))
+
+
+def _destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Action:
+    relation = rel.value
+    text = " ".join(t.text for t in dest)
+    if relation not in DOABLE_RELATIONS and relation != "out_of":
+        _use(dest)
+        words = _RELATION_WORDS.get(relation, rel.text)
+        raise Unclear(f"I can't put things {words} something; {_can_do()}", (rel.text,))
+    per_dest, spread, dest = _distribution(dest, objects)
+    loc = next((t for t in dest if t.kind == "LOC"), None)
+    if loc is not None and parse_ref(_copy(dest)) is None:
+        _use(dest)
+        return Place(objects, relation, (), location=loc.text, text=text)
+    refs = _dest_refs(dest, relation, ctx)
+    moved = [r for r in refs if r.exclude]  # 'put every letter in the box except H'
+    if moved:
+        objects = objects.with_(exclude=objects.exclude + tuple(x for r in moved for x in r.exclude))
+        refs = tuple(r.with_(exclude=()) for r in refs)
+    if relation == "between" and len(refs) == 1 and refs[0].plural:
+        spread = True
+    return Place(objects, relation, refs, per_dest=per_dest, spread=spread, text=text)
+
+
+def _can_do() -> str:
+    return "I can put them in, on, next to, left or right of, in front of or behind something"
+
+
+def _distribution(dest: list[Token], objects: Ref) -> tuple[int | None, bool, list[Token]]:
+    """'on each plate' / ', two each' / 'one in each bowl': how many per destination."""
+    per: int | None = None
+    out = []
+    for k, t in enumerate(dest):
+        if t.kind == "QUANT" and t.value == "each":
+            t.used = True
+            prev = dest[k - 1] if k else None
+            if prev is not None and prev.kind == "QUANT" and isinstance(prev.value, int):
+                per = prev.value
+                prev.used = True
+                if out and out[-1] is prev:
+                    out.pop()
+            else:
+                per = objects.count or 1
+            continue
+        out.append(t)
+    return per, per is not None, out
+
+
+def _dest_refs(dest: list[Token], relation: str, ctx: Context) -> tuple[Ref, ...]:
+    if not [t for t in dest if not t.function] or all(
+        t.text in ("it", "there", "them") or t.function for t in dest
+    ):
+        _use(dest)
+        if not ctx.dest:
+            raise Unclear("put it where? Name the place, e.g. 'in the box'")
+        return ctx.dest
+    ref = parse_ref(dest, pronouns=False)
+    if ref is None:
+        raise Unclear(f"I don't see where '{' '.join(t.text for t in dest)}' is")
+    ref = stacking.read_match(dest, ref)
+    if relation == "between":
+        return ref.alternatives or _split_between(ref)
+    return (ref,)
+
+
+def _split_between(ref: Ref) -> tuple[Ref, ...]:
+    """'between the stapler and the box' -> the stapler, the box."""
+    if len(ref.names) >= 2 and not ref.categories:
+        return tuple(Ref(words=ref.words, names=(n,)) for n in ref.names)
+    return (ref,)
+
+
+def is_line(a: Action) -> bool:
+    return isinstance(a, LineUp)

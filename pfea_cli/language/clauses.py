@@ -1,0 +1,109 @@
+"""Splitting an instruction into clauses: sentences, then 'and' / ',' / 'then' where the next
+part carries its own verb or destination ('put the apple on the plate and the pear in the box'),
+but not inside a list ('the apple, the orange and the pear on the plate')."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from pfea_cli.language.tokens import SENTENCE_END, Token
+
+_DEST_HEADS = frozenset({"NAME", "CAT", "GEN", "COLOR", "LOC", "LETTER", "REST"})
+
+
+@dataclass
+class Piece:
+    tokens: list[Token]
+    sep: str = ""
+    """What came before it: '' (start), '.', ',', 'and', 'then'."""
+    after_sentence: bool = False
+    sub: list[Piece] = field(default_factory=list)
+
+    def content(self) -> list[Token]:
+        return [t for t in self.tokens if not t.function]
+
+    @property
+    def verb(self) -> Token | None:
+        """The verb the piece starts with (after fillers, 'but', 'please', a negation)."""
+        for t in self.tokens:
+            if t.kind in ("VERB", "UNSUP", "QUESTION"):
+                return t
+            if not t.function and t.kind not in ("NEG", "CORR") and t.text != "but":
+                return None
+        return None
+
+    @property
+    def any_verb(self) -> bool:
+        """A verb anywhere: 'everything goes into the box' is a clause of its own."""
+        return any(t.kind == "VERB" for t in self.tokens)
+
+    @property
+    def has_dest(self) -> bool:
+        return dest_index(self.tokens) is not None
+
+    @property
+    def bare(self) -> bool:
+        return self.verb is None and not self.has_dest
+
+
+def dest_index(toks: list[Token]) -> int | None:
+    """Index of the relation that opens the destination: the last spatial relation followed by
+    something that can be a destination ('in the box', 'on it', 'next to the cup')."""
+    for k in range(len(toks) - 1, -1, -1):
+        t = toks[k]
+        if t.kind != "REL":
+            continue
+        after = [
+            u
+            for u in toks[k + 1 :]
+            if not u.function or u.text in ("it", "them", "there") or u.kind == "CORR"
+        ]
+        if not after:
+            if t.value == "in" and k > 0:  # 'put the wrench in too': in what was said before
+                return k
+            continue
+        head = after[0]
+        if head.kind in _DEST_HEADS or head.kind in ("QUANT", "SUP", "SIZE", "POS"):
+            return k
+        if head.text in ("it", "them", "there", "one"):
+            return k
+    return None
+
+
+def sentences(tokens: list[Token]) -> list[list[Token]]:
+    out: list[list[Token]] = [[]]
+    for t in tokens:
+        if t.kind == "PUNCT" and t.text in SENTENCE_END:
+            t.used = True
+            out.append([])
+        else:
+            out[-1].append(t)
+    return [s for s in out if any(not t.function for t in s)]
+
+
+def pieces(sentence: list[Token]) -> list[Piece]:
+    """Cut at ',', 'and' and sequence words; each piece remembers what separated it."""
+    out = [Piece([])]
+    for k, t in enumerate(sentence):
+        sep = _separator(t, sentence[k + 1] if k + 1 < len(sentence) else None)
+        if sep and out[-1].tokens:
+            t.used = True
+            out.append(Piece([], sep))
+        elif sep:
+            t.used = True
+            out[-1].sep = out[-1].sep or sep
+        else:
+            out[-1].tokens.append(t)
+    return [p for p in out if any(not t.function and not t.used for t in p.tokens)]
+
+
+def _separator(t: Token, nxt: Token | None = None) -> str:
+    if t.kind == "PUNCT" and t.text == ",":
+        return ","
+    if t.text == "but" and nxt is not None and nxt.kind in ("VERB", "NEG", "FILLER"):
+        return "and"  # '... in the box but leave the A where it is'
+    if t.kind == "CONJ" and t.text == "and":
+        return "and"
+    if t.kind == "SEQ":
+        return "then"
+    return ""

@@ -1,0 +1,144 @@
+"""Instruction -> Command: every content word accounted for, or an Unclear that names the words.
+
+    tokens (tokens.py) -> sentences and clauses (clauses.py) -> one action per clause
+    (place / stack / line up / keep / pick; actions.py) -> pronouns, 'the rest', 'do the same
+    with', 'X too' resolved against the clauses before (here).
+
+The invariant: a plan never drops or substitutes something the user said. A content token no
+rule used is an error the user hears ("I don't understand 'zorble'").
+"""
+
+from __future__ import annotations
+
+from pfea_cli.language import actions
+from pfea_cli.language.clauses import Piece, pieces, sentences
+from pfea_cli.language.frames import Action, Command, Keep, Place, Ref, Unclear
+from pfea_cli.language.lexicon import CORRECTION
+from pfea_cli.language.tokens import Token, tokenize
+
+CAN_DO = "I can put things in, on or next to others, stack them, or line them up"
+_CORRECTIONS = frozenset(CORRECTION)
+
+
+def parse(text: str) -> Command:
+    toks = tokenize(text)
+    if not any(not t.function for t in toks):
+        raise Unclear("I didn't catch an instruction; say for example 'put the apple on the plate'")
+    ctx = actions.Context()
+    out: list[Action] = []
+    _discourse_openers(toks)
+    for sentence in sentences(toks):
+        for clause in merge(pieces(sentence)):
+            out += actions.parse_clause(clause, ctx)
+    out = _finish(out, ctx)
+    _check_leftovers(toks)
+    notes = tuple(f"I read '{t.heard}' as '{t.text}'" for t in toks if t.heard)
+    return Command(tuple(out), notes=notes)
+
+
+_OPENERS = frozenset({"right", "okay", "ok", "alright", "so", "well", "now", "good", "great"})
+
+
+def _discourse_openers(toks: list[Token]) -> None:
+    """'Right, put the apple ...': a word that opens a sentence before a comma is no content."""
+    for k, t in enumerate(toks[:-1]):
+        first = k == 0 or toks[k - 1].is_("PUNCT", ".", "?")
+        if first and t.text in _OPENERS and toks[k + 1].is_("PUNCT", ","):
+            t.used = True
+            toks[k + 1].used = True
+
+
+def merge(ps: list[Piece]) -> list[list[Token]]:
+    """Join the pieces that belong to one clause (lists, exclusions, corrections, the rest of
+    a stack's order); the separators a clause keeps are marked used but stay in its tokens."""
+    groups: list[list[Token]] = []
+    info: list[Piece] = []
+    glue_next = False
+    for p in ps:
+        joined = groups and (glue_next or _joins(p, info[-1], groups[-1]))
+        glue_next = _only_correction(p)
+        if joined:
+            groups[-1] += _sep_token(p) + p.tokens
+            info[-1] = Piece(groups[-1], info[-1].sep)
+        else:
+            groups.append(list(p.tokens))
+            info.append(p)
+    return groups
+
+
+def _sep_token(p: Piece) -> list[Token]:
+    if not p.sep:
+        return []
+    text = {"and": "and", ",": ",", "then": "then"}[p.sep]
+    kind = {"and": "CONJ", ",": "PUNCT", "then": "SEQ"}[p.sep]
+    return [Token(text, kind, text, -1, used=True)]
+
+
+def _first_content(p: Piece) -> Token | None:
+    return next((t for t in p.tokens if not t.function or t.kind == "CHOICE"), None)
+
+
+def _only_correction(p: Piece) -> bool:
+    said = [t for t in p.tokens if t.kind != "PUNCT"]
+    return bool(said) and all(t.text in _CORRECTIONS or t.kind == "CORR" for t in said)
+
+
+def _joins(p: Piece, prev: Piece, prev_tokens: list[Token]) -> bool:
+    """Does piece `p` continue the clause before it?"""
+    head = _first_content(p)
+    opener = next((t for t in p.tokens if t.kind != "PUNCT"), None)
+    if opener is not None and (opener.kind == "CORR" or opener.text in _CORRECTIONS):
+        return True  # ', sorry, I meant the sponge': corrects the clause before
+    if p.verb is not None:
+        return False
+    if p.any_verb:  # 'the sponge and the soap put away in the box': the subject goes on
+        return prev.bare and prev.verb is None
+    if head is None or head.kind in ("EXCEPT", "CHOICE", "MATCH", "MISMATCH"):
+        return True
+    if head.text in _CORRECTIONS or _only_correction(p):
+        return True
+    if head.kind == "QUANT" and head.value == "each" and len(p.content()) <= 2:
+        return True  # ', two each'
+    prev_is_stack = actions.is_stack_clause(prev_tokens)
+    if p.has_dest:  # 'put the apple | and the pear on the plate': the list goes on
+        return not prev.has_dest and not prev_is_stack
+    if actions.is_between_open(prev_tokens) or prev_is_stack:
+        return True
+    if p.sep == "then" or actions.says_too(p.tokens):
+        return False
+    return not prev.has_dest or actions.is_keep_clause(prev_tokens)
+
+
+def _finish(out: list[Action], ctx: actions.Context) -> list[Action]:
+    """Mentions ('the clip and the eraser, put them in the box') that no pronoun took are an
+    error; everything else is already an action."""
+    for m in ctx.mentions:
+        if not m.taken:
+            raise Unclear(
+                f"what should I do with the {m.ref.words}? Say for example "
+                f"'put the {m.ref.words} in the box'"
+            )
+    if not out:
+        raise Unclear(f"I don't know what to do; {CAN_DO}")
+    return [a for a in out if not (isinstance(a, Keep) and not a.objects.describes_anything)]
+
+
+def _check_leftovers(toks: list[Token]) -> None:
+    left = [t for t in toks if not t.used and not t.function and t.kind not in ("NEG",)]
+    left = [t for t in left if not (t.kind == "QUANT" and t.value == "only")]
+    if not left:
+        return
+    words = tuple(t.text for t in left)
+    unknown = [t.text for t in left if t.kind == "WORD"]
+    said = ", ".join(f"'{w}'" for w in (unknown or words))
+    if unknown:
+        raise Unclear(f"I don't know the word {said}; {CAN_DO}", words)
+    raise Unclear(f"I don't understand {said} in that; {CAN_DO}", words)
+
+
+def objects_of(a: Action) -> Ref:
+    return a.objects
+
+
+def is_place(a: Action) -> bool:
+    return isinstance(a, Place)

@@ -1,0 +1,313 @@
+"""Descriptions of objects: a run of tokens -> a Ref ('the two red fruits except the apple',
+'the thing you brush your teeth with', 'the block with the most sides', 'the F and the P').
+
+Every token a rule reads is marked used; the clause parser reports whatever content is left.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from pfea_cli.knowledge.catalog import catalog
+from pfea_cli.language.frames import Ref
+from pfea_cli.language.tokens import Token
+
+MASS_NOUNS = frozenset({"fruit", "stationery", "stationary", "stuff", "food", "candy",
+                        "office supplies", "junk food", "toiletries", "alphabet"})  # fmt: skip
+"""Category words that mean all of them even in the singular ('put the fruit in the box')."""
+_PLURAL_GENERIC = frozenset({"things", "objects", "items", "stuff", "everything", "ones",
+                             "pieces", "all of it", "it all", "all of them", "them all",
+                             "the lot", "whole lot", "everything else", "all the rest",
+                             "anything"})  # fmt: skip
+_SIDES_WORDS = frozenset({"sides", "side", "corners", "corner", "vertices", "edges"})
+_NOMINAL = frozenset({"NAME", "CAT", "GEN", "REST", "LETTER", "COLOR", "TAG", "SYM"})
+
+
+@dataclass
+class _Acc:
+    """What the rules have read so far."""
+
+    names: list[frozenset[str]] = field(default_factory=list)
+    categories: list[str] = field(default_factory=list)
+    colors: list[str] = field(default_factory=list)
+    tags: list[str] = field(default_factory=list)
+    not_tags: list[str] = field(default_factory=list)
+    not_categories: list[str] = field(default_factory=list)
+    generic: bool = False
+    plural: bool = False
+    definite: bool = True
+    rest: bool = False
+    pronoun: bool = False
+    quantity: str = ""
+    count: int | None = None
+    ordinal: int | None = None
+    sides: int | None = None
+    symmetric: bool | None = None
+    superlative: tuple[str, str] | None = None
+    nearest: Ref | None = None
+    letter_before: str = ""
+    letter_after: str = ""
+    location: str = ""
+    alternatives: list[Ref] = field(default_factory=list)
+    exclude: list[Ref] = field(default_factory=list)
+    negate_next: bool = False
+
+
+def letter_names() -> dict[str, str]:
+    """'A' -> 'letter_a' for every letter block in the catalog."""
+    return {e.letter: n for n, e in catalog().items() if e.letter}
+
+
+def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
+    """The description these tokens give, or None when they name nothing. Reads coordination
+    ('X and Y'), alternatives ('X or Y'), exclusions ('except Z') and a nearest-reference."""
+    toks = [t for t in toks if not t.used]  # read by another rule already
+    if not toks:
+        return None
+    cut = next((k for k, t in enumerate(toks) if t.kind == "EXCEPT" and k > 0), None)
+    acc = _Acc()
+    if cut is not None:
+        for ex in _split_list(toks[cut + 1 :]):
+            ref = parse_ref(ex, pronouns)
+            if ref is not None:
+                acc.exclude.append(ref)
+        toks[cut].used = True
+        toks = toks[:cut]
+    alts = _split_or(toks)
+    if len(alts) > 1:
+        refs = [r for r in (parse_ref(a, pronouns) for a in alts) if r is not None]
+        if len(refs) > 1:
+            return Ref(words=_words(toks), choice=True, alternatives=tuple(refs),
+                       exclude=tuple(acc.exclude))  # fmt: skip
+    _read(toks, acc, pronouns)
+    if not _names_anything(acc):
+        return None
+    return _ref(acc, toks)
+
+
+def _split_or(toks: list[Token]) -> list[list[Token]]:
+    parts: list[list[Token]] = [[]]
+    for t in toks:
+        if t.is_("CONJ", "or"):
+            t.used = True
+            parts.append([])
+        elif t.text == "either":
+            t.used = True
+        else:
+            parts[-1].append(t)
+    return [p for p in parts if p]
+
+
+def _split_list(toks: list[Token]) -> list[list[Token]]:
+    parts: list[list[Token]] = [[]]
+    for t in toks:
+        if t.is_("CONJ", "and", "or") or t.is_("PUNCT", ","):
+            t.used = True
+            parts.append([])
+        else:
+            parts[-1].append(t)
+    return [p for p in parts if p]
+
+
+def _words(toks: list[Token]) -> str:
+    return " ".join(t.text for t in toks if t.kind != "PUNCT").strip()
+
+
+def _names_anything(acc: _Acc) -> bool:
+    return bool(
+        acc.names or acc.categories or acc.generic or acc.colors or acc.tags or acc.rest
+        or acc.pronoun or acc.not_tags or acc.not_categories or acc.symmetric is not None
+        or acc.sides is not None or acc.superlative or acc.letter_before or acc.letter_after
+    )  # fmt: skip
+
+
+def _ref(acc: _Acc, toks: list[Token]) -> Ref:
+    return Ref(
+        words=_words(toks),
+        names=tuple(acc.names),
+        categories=tuple(dict.fromkeys(acc.categories)),
+        generic=acc.generic,
+        colors=tuple(dict.fromkeys(acc.colors)),
+        tags=tuple(acc.tags),
+        not_tags=tuple(acc.not_tags),
+        not_categories=tuple(acc.not_categories),
+        symmetric=acc.symmetric,
+        sides=acc.sides,
+        letter_before=acc.letter_before,
+        letter_after=acc.letter_after,
+        superlative=acc.superlative,
+        nearest=acc.nearest,
+        count=acc.count,
+        quantity=acc.quantity,
+        plural=acc.plural or len(acc.names) > 1 or acc.count not in (None, 1),
+        definite=acc.definite,
+        rest=acc.rest,
+        pronoun=acc.pronoun,
+        ordinal=acc.ordinal,
+        exclude=tuple(acc.exclude),
+        location=acc.location,
+    )
+
+
+def _read(toks: list[Token], acc: _Acc, pronouns: bool) -> None:
+    k = 0
+    while k < len(toks):
+        k = _step(toks, k, acc, pronouns)
+    _relative_glue(toks, acc)
+
+
+def _step(toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int:
+    """Read the token at k (and what belongs to it); the index after it."""
+    t = toks[k]
+    nxt = toks[k + 1] if k + 1 < len(toks) else None
+    kind = t.kind
+    if kind == "NEAREST" and k + 1 < len(toks):
+        ref = parse_ref(toks[k + 1 :], pronouns)
+        if ref is not None:
+            t.used = True
+            acc.nearest = ref
+            return len(toks)
+    if kind == "QUANT" and nxt is not None and nxt.is_("ORDER", "sided"):
+        return _mark(acc, k, 2, toks, sides=t.value)
+    ahead = next((u for u in toks[k + 1 :] if u.kind not in ("DET", "AUX", "GLUE")), None)
+    if kind in ("NEG", "EXCEPT") and ahead is not None and ahead.kind in ("TAG", "CAT", "SYM"):
+        t.used = True
+        acc.negate_next = True
+        return k + 1
+    if kind == "ORDER" and t.text in ("most", "fewest", "least", "more", "fewer"):
+        return _superlative_sides(toks, k, acc)
+    if kind == "REL" and t.value == "before" and nxt is not None and nxt.kind == "LETTER":
+        return _mark(acc, k, 2, toks, letter_before=nxt.value)
+    if t.text in ("after",) and nxt is not None and nxt.kind == "LETTER":
+        return _mark(acc, k, 2, toks, letter_after=nxt.value)
+    if kind == "REL" and t.value in ("on", "in") and nxt is not None:
+        return _location(toks, k, acc)
+    return _word(t, toks, k, acc, pronouns)
+
+
+def _mark(acc: _Acc, k: int, n: int, toks: list[Token], **set_: object) -> int:
+    for t in toks[k : k + n]:
+        t.used = True
+    for key, value in set_.items():
+        setattr(acc, key, value)
+    return k + n
+
+
+def _superlative_sides(toks: list[Token], k: int, acc: _Acc) -> int:
+    """'with the most sides', 'the one with the fewest corners', 'most corners'."""
+    t = toks[k]
+    rest = toks[k + 1 : k + 4]
+    which = next((r for r in rest if r.text in _SIDES_WORDS), None)
+    if which is None and t.text not in ("most", "fewest", "least"):
+        return k + 1
+    t.used = True
+    if which is not None:
+        which.used = True
+        for r in rest[: rest.index(which)]:
+            if r.text in ("number of", "the number of") or r.kind == "DET":
+                r.used = True
+    direction = "max" if t.text in ("most", "more") else "min"
+    acc.superlative = ("sides", direction)
+    return k + 1
+
+
+def _location(toks: list[Token], k: int, acc: _Acc) -> int:
+    """'on the table', 'from the desk' inside a description: where the objects lie."""
+    j = k + 1
+    while j < len(toks) and toks[j].kind == "DET":
+        j += 1
+    if j < len(toks) and toks[j].kind == "LOC" and toks[j].text in ("table", "desk", "tabletop"):
+        for t in toks[k : j + 1]:
+            t.used = True
+        acc.location = "table"
+        return j + 1
+    return k + 1
+
+
+def _word(t: Token, toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int:
+    kind, value = t.kind, t.value
+    negate = acc.negate_next
+    if kind not in ("DET", "AUX", "GLUE"):
+        acc.negate_next = False
+    if kind == "DET":
+        t.used = True
+        acc.definite = acc.definite and t.text not in ("a", "an")
+    elif kind == "QUANT":
+        _quantity(t, acc)
+    elif kind == "ORD":
+        t.used = True
+        acc.ordinal = value
+    elif kind == "NAME":
+        t.used = True
+        acc.names.append(value)
+    elif kind == "LETTER":
+        t.used = True  # a letter the catalog has no block for is said to be missing
+        acc.names.append(frozenset({letter_names().get(value, f"letter_{value.lower()}")}))
+    elif kind == "CAT":
+        t.used = True
+        (acc.not_categories if negate else acc.categories).append(value)
+        acc.plural = acc.plural or t.text.endswith("s") or t.text in MASS_NOUNS
+    elif kind == "GEN":
+        t.used = True
+        acc.generic = True
+        acc.plural = acc.plural or t.text in _PLURAL_GENERIC
+    elif kind == "REST":
+        t.used = True
+        acc.rest = True
+        acc.plural = True
+    elif kind == "COLOR":
+        t.used = True
+        acc.colors.append(value)
+    elif kind in ("TAG", "SHAPE"):
+        t.used = True
+        (acc.not_tags if negate else acc.tags).append(value)
+    elif kind == "SYM":
+        t.used = True
+        acc.symmetric = (not value) if negate else value
+    elif kind in ("SUP", "SIZE", "POS"):
+        t.used = True
+        acc.superlative = value
+    elif kind == "FILLER" and t.text in ("it", "them", "they", "those", "these") and pronouns:
+        t.used = True
+        acc.pronoun = True
+        acc.plural = t.text != "it"
+    elif kind == "AUX" and t.text in ("them", "they") and pronouns:
+        t.used = True
+        acc.pronoun = True
+        acc.plural = True
+    elif kind == "CONJ" or (kind == "PUNCT" and t.text == ","):
+        t.used = True
+    return k + 1
+
+
+def _quantity(t: Token, acc: _Acc) -> None:
+    t.used = True
+    v = t.value
+    if isinstance(v, int):
+        acc.count = v
+        acc.plural = v > 1
+    elif v in ("all", "each"):
+        acc.quantity = acc.quantity or v
+        acc.plural = True
+    elif v in ("some", "half", "any", "only"):
+        acc.quantity = acc.quantity or v
+    elif v == "none":
+        acc.quantity = "none"
+
+
+def _relative_glue(toks: list[Token], acc: _Acc) -> None:
+    """'the things you use in the bathroom': inside a description that reads a tag or a
+    letter test, the relative clause's glue ('you use in the') is accounted for."""
+    if not (acc.tags or acc.not_tags or acc.letter_before or acc.letter_after
+            or acc.not_categories or acc.symmetric is not None):  # fmt: skip
+        return
+    for t in toks:
+        if not t.used and t.kind in ("REL", "NEG", "GLUE", "AUX", "WORD_GLUE"):
+            t.used = True
+        if not t.used and t.kind == "CAT" and t.text in ("alphabet",):
+            t.used = True
+
+
+def nominal(t: Token) -> bool:
+    """Can start or head a description."""
+    return t.kind in _NOMINAL or (t.kind == "QUANT") or t.text in ("it", "them", "they")

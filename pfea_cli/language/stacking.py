@@ -1,0 +1,211 @@
+"""Stacks, lines and colour matching in words: 'stack the blocks from fewest to most corners',
+'build a tower with the hexagon at the bottom, then the pentagon ...', 'line the letters up from
+left to right', 'the bowl of the same colour'."""
+
+from __future__ import annotations
+
+from pfea_cli.language.clauses import dest_index
+from pfea_cli.language.frames import LineUp, Place, Ref, Stack, Unclear
+from pfea_cli.language.orders import read_direction, read_order
+from pfea_cli.language.phrases import parse_ref
+from pfea_cli.language.tokens import Token
+
+_STACK_TEXT = frozenset({"stack", "stack up", "pile up", "tower"})
+_LINE_TEXT = frozenset({"line up", "line", "lay out", "put in a row", "row up"})
+_ENDS = frozenset({"bottom", "top", "base"})
+
+
+def _use(toks: list[Token]) -> None:
+    for t in toks:
+        t.used = True
+
+
+_STACK_NOUN_TEXT = frozenset({"tower", "stack", "pile", "column", "heap", "pyramid"})
+
+
+def _stack_noun(toks: list[Token], k: int) -> bool:
+    """'a tower', 'a stack of three blocks' (the noun, after an article)."""
+    t = toks[k]
+    return t.kind == "STACKNOUN" or (
+        t.text in _STACK_NOUN_TEXT and k > 0 and toks[k - 1].kind == "DET"
+    )
+
+
+def is_stack_verb(verb: Token, toks: list[Token]) -> bool:
+    if "stack" not in verb.value:
+        return False
+    return verb.text in _STACK_TEXT or any(_stack_noun(toks, k) for k in range(len(toks)))
+
+
+def is_line_verb(verb: Token, toks: list[Token]) -> bool:
+    if verb.text in _LINE_TEXT:
+        return True
+    if any(t.kind == "TOGETHER" and t.text not in ("on top of each other",) for t in toks):
+        return True
+    has_dir = (any(t.text == "left" for t in toks) and any(t.text == "right" for t in toks)) or any(
+        t.text in ("left to right", "right to left") for t in toks
+    )
+    return "line" in verb.value and has_dir
+
+
+def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> Stack | Place:
+    """'stack X [on B] [order]', 'make a tower of X with Y at the bottom', 'stack X on Y'."""
+    order = read_order(toks)
+    _use([t for t in toks if t.kind == "TOGETHER" or t.kind == "STACKNOUN"])
+    _use([t for t in toks if t.text in ("up", "so", "so that", "each other", "on top")])
+    body = toks[toks.index(verb) + 1 :] if verb is not None else toks
+    body = _drop_material(body)
+    ends, body = _ends(body)
+    seq = _sequence(body, ends)
+    di = dest_index(body)
+    base_toks = body[di + 1 :] if di is not None else []
+    obj_toks = body[:di] if di is not None else body
+    objects = parse_ref(obj_toks) if obj_toks else None
+    if objects is not None and objects.pronoun:
+        objects = previous
+    base = None
+    if di is not None:
+        body[di].used = True
+        base = parse_ref(base_toks, pronouns=False)
+    if objects is None and not seq:
+        objects = Ref(words="blocks", categories=("block", "letter"), plural=True)
+    if objects is not None and not objects.plural and base is not None and not seq:
+        return Place(objects, "on", (base,), text=" ".join(t.text for t in toks))
+    return Stack(objects or Ref(words="", generic=True, plural=True), base, order, seq,
+                 ends.get("bottom"), ends.get("top"), objects.count if objects else None,
+                 " ".join(t.text for t in toks))  # fmt: skip
+
+
+def _drop_material(body: list[Token]) -> list[Token]:
+    """'a tower out of all four letters', 'a stack of three blocks', 'a pile with the cubes'."""
+    for k, t in enumerate(body):
+        if _stack_noun(body, k):
+            t.used = True
+            rest = body[k + 1 :]
+            while rest and (rest[0].text in ("of", "out of", "with", "from", "using", "made of")
+                            or rest[0].kind == "DET"):  # fmt: skip
+                rest[0].used = True
+                rest = rest[1:]
+            return [u for u in body[:k] if u.kind != "DET"] + rest
+    return body
+
+
+def _ends(body: list[Token]) -> tuple[dict[str, Ref], list[Token]]:
+    """'X at the bottom', 'with the a on top', 'so the one with the fewest sides is on top':
+    the description right before 'bottom'/'top'; those tokens leave the body."""
+    ends: dict[str, Ref] = {}
+    out = list(body)
+    for k, t in enumerate(body):
+        if t.text not in _ENDS or t.used:
+            continue
+        j = k - 1
+        while j >= 0 and (body[j].kind in ("REL", "DET", "AUX") or body[j].text in ("is",)):
+            j -= 1
+        start = _shortest_description(body, j)
+        if start is None:
+            continue
+        while start > 0 and body[start - 1].kind in ("DET", "QUANT"):
+            start -= 1
+        span = body[start : j + 1]
+        ref = parse_ref(span)
+        if ref is None:
+            continue
+        start -= 1
+        _use(body[j + 1 : k + 1])
+        ends["bottom" if t.text in ("bottom", "base") else "top"] = ref
+        out = [u for u in out if u not in span and u not in body[j + 1 : k + 1]]
+        if start >= 0 and body[start].text in ("with", "so", "so that"):
+            body[start].used = True
+            out = [u for u in out if u is not body[start]]
+    return ends, out
+
+
+def _shortest_description(body: list[Token], j: int) -> int | None:
+    """Start of the shortest run ending at j that describes something ('red' in 'the blocks
+    red at the bottom'; 'the one with the fewest sides' in 'so the one with ... is on top')."""
+    for start in range(j, -1, -1):
+        if _boundary(body[start]):
+            return None
+        span = [_c(t) for t in body[start : j + 1]]
+        ref = parse_ref(span)
+        if ref is not None and not (ref.superlative is None and _opens_superlative(body, start)):
+            return start
+    return None
+
+
+def _opens_superlative(body: list[Token], start: int) -> bool:
+    """'... with the fewest sides': a shorter span would cut the description in half."""
+    return any(t.text in ("most", "fewest", "least") for t in body[max(0, start - 3) : start])
+
+
+def _boundary(t: Token) -> bool:
+    return t.text in ("with", "so", "so that", "then", ",", "and") or t.kind in ("SEQ", "VERB")
+
+
+def _sequence(body: list[Token], ends: dict[str, Ref]) -> tuple[Ref, ...]:
+    """'... the hexagon at the bottom, then the pentagon, then the square, and the triangle on
+    top' / 'red at the bottom then green then blue': the bottom-to-top order as said."""
+    if not ends:
+        return ()
+    parts: list[list[Token]] = [[]]
+    for t in body:
+        if t.kind in ("SEQ",) or t.text in ("then", ",", "and"):
+            parts.append([])
+        elif t.kind not in ("VERB",) and not t.used:
+            parts[-1].append(t)
+    parts = parts[1:]  # before the first 'then': the objects, not a layer
+    middle = [parse_ref(p) for p in parts if p and parse_ref([_c(t) for t in p]) is not None]
+    refs = [r for r in middle if r is not None]
+    if not refs:
+        return ()
+    for p in parts:
+        _use(p)
+    _use([t for t in body if t.kind == "SEQ" or t.text in ("then", ",", "and")])
+    seq = ([ends["bottom"]] if "bottom" in ends else []) + refs
+    seq += [ends["top"]] if "top" in ends else []
+    return tuple(seq)
+
+
+def _c(t: Token) -> Token:
+    return Token(t.text, t.kind, t.value, t.index)
+
+
+def parse_line(toks: list[Token], verb: Token, previous: Ref | None) -> LineUp:
+    """'line the letters up from left to right in alphabetical order', 'put the F and the P
+    next to each other', 'line up the tools in front of the box'."""
+    direction = read_direction(toks)
+    order = read_order(toks)
+    for k, t in enumerate(toks):
+        if t.kind == "TOGETHER":
+            _use([t] + [u for u in toks[max(0, k - 2) : k] if u.kind in ("REL", "DET")])
+    _use([t for t in toks if t.text in ("up", "out")])
+    body = [t for t in toks[toks.index(verb) + 1 :] if not t.used]
+    di = dest_index(body)
+    reference = None
+    relation = ""
+    if di is not None:
+        body[di].used = True
+        relation = body[di].value
+        reference = parse_ref(body[di + 1 :], pronouns=False)
+        body = body[:di]
+    objects = parse_ref(body)
+    if objects is not None and objects.pronoun:
+        objects = previous
+    if objects is None:
+        raise Unclear("line up what? Say for example 'line up the blocks'")
+    return LineUp(objects, order, direction, reference, relation,
+                  " ".join(t.text for t in toks))  # fmt: skip
+
+
+def read_match(dest: list[Token], ref: Ref) -> Ref:
+    """'the bowl of the same colour', 'a bowl that doesn't match its colour', 'bowls so that
+    none of them ends up in its own colour': pair objects with containers by colour."""
+    kinds = {t.kind for t in dest} | {"MATCH" for t in dest if "same" in t.text.split()}
+    if "COLORWORD" not in kinds or not kinds & {"MATCH", "MISMATCH"}:
+        return ref
+    negated = any(t.kind == "NEG" or t.text in ("none", "no") for t in dest)
+    mismatch = ("MISMATCH" in kinds) != negated
+    for t in dest:
+        if not t.used and t.kind not in ("NAME", "CAT", "COLOR"):
+            t.used = True
+    return ref.with_(match="different_color" if mismatch else "same_color")

@@ -1,0 +1,146 @@
+"""Instruction text -> tokens: normalised words grouped into the longest lexicon phrases.
+
+Each token keeps its kind and meaning from the lexicon and a `used` mark the parser sets when a
+rule accounts for it; whatever content is left unused at the end is what pfea did not
+understand, and it says so by name.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any
+
+from rapidfuzz.distance import OSA
+
+from pfea_cli.language.lexicon import Entry, is_function, lexicon, max_phrase_words
+
+SPELLING = {
+    "colour": "color", "colours": "colors", "coloured": "colored", "grey": "gray",
+    "organise": "organize", "organised": "organized", "centre": "center",
+    "favourite": "favorite", "metre": "meter", "neighbouring": "neighboring",
+    "tidy-up": "tidy up", "teh": "the", "hte": "the", "th": "the", "te": "the",
+    "plz": "please", "pls": "please", "thx": "thanks", "u": "you", "ur": "your",
+    "gimme": "give me", "wanna": "want to", "gonna": "going to", "lemme": "let me",
+    "that's": "that is", "it's": "it is", "they're": "they are", "there's": "there is",
+    "what's": "what is", "i'm": "i am", "you're": "you are", "we're": "we are",
+    "won't": "will not", "can't": "cannot", "cannot": "can not", "shouldn't": "should not",
+    "mustn't": "must not", "wouldn't": "would not", "couldn't": "could not",
+    "didn't": "did not", "don't": "don't", "doesn't": "doesn't", "isn't": "isn't",
+    "aren't": "aren't", "infront": "in front",
+}  # fmt: skip
+DIGITS = {"1": "one", "2": "two", "3": "three", "4": "four", "5": "five", "6": "six",
+          "7": "seven", "8": "eight"}  # fmt: skip
+PUNCT = {",": ",", ".": ".", "!": ".", "?": "?", ";": ".", ":": ",", "—": ",", "–": ","}
+SENTENCE_END = frozenset({".", "?"})
+_WORD = re.compile(r"[a-z0-9]+(?:'[a-z]+)?|[,.!?;:—–]")
+
+
+@dataclass
+class Token:
+    text: str
+    """The normalised words this token covers ('on top of', 'red plate')."""
+    kind: str
+    value: Any
+    index: int
+    """Position in the token list."""
+    used: bool = False
+    heard: str = ""
+    """When a typo was read as a known word: what was written."""
+
+    @property
+    def function(self) -> bool:
+        return is_function(self.kind)
+
+    def is_(self, kind: str, *values: Any) -> bool:
+        return self.kind == kind and (not values or self.value in values or self.text in values)
+
+
+def normalise(text: str) -> list[str]:
+    """Lower-case words with British spellings, contractions and digits made uniform."""
+    s = text.lower().replace("’", "'").replace("‘", "'").replace("`", "'")
+    s = s.replace("-", " ").replace("/", " ").replace("&", " and ")
+    s = re.sub(r"(\d)(st|nd|rd|th)\b", r"\1", s)
+    words: list[str] = []
+    for w in _WORD.findall(s):
+        w = SPELLING.get(w, w)
+        w = DIGITS.get(w, w)
+        w = PUNCT.get(w, w)
+        words += w.split()
+    return words
+
+
+_TYPO_KINDS = frozenset({"NAME", "CAT", "TAG", "VERB", "REL", "COLOR", "SUP", "ORDER"})
+
+
+@lru_cache(maxsize=1)
+def _single_words() -> dict[str, str]:
+    """Content words of 5+ letters, for reading typos ('strawbery', 'tothbrush')."""
+    lex = lexicon()
+    return {
+        w: w
+        for w, e in lex.items()
+        if " " not in w and len(w) >= 5 and w.isalpha() and e.kind in _TYPO_KINDS
+    }
+
+
+def _typo(word: str) -> str | None:
+    """The one known word within one edit (a swap counts as one) of an unknown word."""
+    if len(word) < 5 or not word.isalpha():
+        return None
+    hits = {w for w in _single_words() if abs(len(w) - len(word)) <= 1}
+    hits = {w for w in hits if OSA.distance(word, w, score_cutoff=1) <= 1}
+    return hits.pop() if len(hits) == 1 else None
+
+
+def tokenize(text: str) -> list[Token]:
+    words = normalise(text)
+    lex = lexicon()
+    longest = max_phrase_words()
+    out: list[Token] = []
+    i = 0
+    while i < len(words):
+        w = words[i]
+        if w in (",", ".", "?"):
+            out.append(Token(w, "PUNCT", w, len(out)))
+            i += 1
+            continue
+        for n in range(min(longest, len(words) - i), 0, -1):
+            phrase = " ".join(words[i : i + n])
+            entry = lex.get(phrase)
+            if entry is not None and not any(p in words[i : i + n] for p in PUNCT.values()):
+                out.append(Token(phrase, entry.kind, entry.value, len(out)))
+                i += n
+                break
+        else:
+            out.append(_unknown(w, len(out)))
+            i += 1
+    _letters(out)
+    return out
+
+
+def _unknown(word: str, index: int) -> Token:
+    if len(word) == 1 and word.isalpha() and word not in ("a", "i"):
+        return Token(word, "LETTER", word.upper(), index)
+    fixed = _typo(word)
+    if fixed is not None:
+        entry: Entry = lexicon()[fixed]
+        return Token(fixed, entry.kind, entry.value, index, heard=word)
+    return Token(word, "WORD", word, index)
+
+
+_LETTER_NEIGHBOURS = frozenset({"REL", "PUNCT", "CONJ", "EXCEPT", "VERB", "QUESTION"})
+
+
+def _letters(tokens: list[Token]) -> None:
+    """'the a', 'on the a', 'A and H': an 'a' that cannot be an article is the letter A."""
+    for k, t in enumerate(tokens):
+        if t.text != "a" or t.kind != "DET":
+            continue
+        before = tokens[k - 1] if k else None
+        after = tokens[k + 1] if k + 1 < len(tokens) else None
+        after_the = before is not None and before.is_("DET", "the")
+        ends = after is None or after.kind in _LETTER_NEIGHBOURS or after.text in ("on top",)
+        if after_the or (ends and before is not None and before.kind != "VERB"):
+            tokens[k] = Token("a", "LETTER", "A", k)
