@@ -96,7 +96,7 @@ LOCATIONS = (
     "table", "tabletop", "desk", "workspace", "floor", "ground", "fridge", "refrigerator",
     "freezer", "ceiling", "shelf", "drawer", "sink", "oven", "microwave", "chair", "wall",
     "window", "counter", "bed", "room", "kitchen", "trash", "garbage", "rubbish", "pocket",
-    "bag", "cupboard", "cabinet", "corner", "door", "roof", "air", "water", "sky", "hand",
+    "cupboard", "cabinet", "corner", "door", "roof", "air", "water", "sky", "hand",
     "my hand", "car", "outside", "dishwasher", "bathroom", "space", "side", "middle", "centre",
     "center", "edge",
 )  # fmt: skip
@@ -271,18 +271,40 @@ def _plural_phrase(phrase: str) -> tuple[str, ...]:
     return tuple(f"{head} {p}".strip() for p in _plural(last))
 
 
+_CONTAINER_HEADS = frozenset({"plate", "plates", "dish", "dishes", "bowl", "bowls"})
+
+
+@lru_cache(maxsize=1)
 def _head_nouns() -> dict[str, set[str]]:
-    """'bar' -> the chocolate bar and the bar of soap: the head word of several names, so
-    'the bar' is understood (and asked about) rather than unknown."""
+    """'bar' -> the chocolate bar and the bar of soap, 'hammer' -> the hammer and the claw
+    hammer, 'plate' -> every plate: what the head word of a name can mean, so 'the bar' is
+    understood (and asked about when several are in view)."""
+    labels = {e.label.lower() for e in catalog().values()}
+    nouns = {w for words in CATEGORY_NOUNS.values() for w in words} - _CONTAINER_HEADS
     out: dict[str, set[str]] = {}
     for phrase, names in _object_phrases().items():
         words = phrase.split()
         if len(words) < 2:
             continue
-        head = words[0] if words[1] == "of" else words[-1]
-        if len(head) >= 3:
-            out.setdefault(head, set()).update(names)
+        of = len(words) > 2 and words[1] == "of"
+        head = words[0] if of else words[-1]
+        if len(head) < 3 or head in nouns or (of and head in labels):
+            continue
+        out.setdefault(head, set()).update(names)
+    for phrase, names in _object_phrases().items():  # 'hammer' also means the hammer itself
+        if phrase in out:
+            out[phrase] |= names
     return out
+
+
+@lru_cache(maxsize=1)
+def plural_forms() -> frozenset[str]:
+    """Name phrases that are plurals ('plates', 'apples', 'bags of chips')."""
+    out: set[str] = set()
+    for name, e in catalog().items():
+        for ph in {e.label.lower(), name.replace("_", " "), *(a.lower() for a in e.aliases)}:
+            out |= set(_plural_phrase(ph)) - {ph}
+    return frozenset(out)
 
 
 CATEGORY_NOUNS: dict[str, tuple[str, ...]] = {
@@ -383,7 +405,10 @@ def lexicon() -> dict[str, Entry]:
     for phrase, names in _object_phrases().items():
         lex[phrase] = Entry("NAME", frozenset(names))
     for head, names in _head_nouns().items():
-        lex.setdefault(head, Entry("NAME", frozenset(names)))
+        current = lex.get(head)
+        if current is None or current.kind in ("NAME", "CAT", "LOC", "WORD"):
+            merged = set(names) | (set(current.value) if current and current.kind == "NAME" else set())
+            lex[head] = Entry("NAME", frozenset(merged))
     for phrase, entry in list(lex.items()):
         if "-" in phrase:  # tokens.py splits hyphenated words
             lex.setdefault(phrase.replace("-", " "), entry)

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 from pfea_cli.knowledge.catalog import catalog
 from pfea_cli.language.frames import Ref
+from pfea_cli.language.lexicon import plural_forms
 from pfea_cli.language.tokens import Token
 
 MASS_NOUNS = frozenset({"fruit", "stationery", "stationary", "stuff", "food", "candy",
@@ -240,6 +241,7 @@ def _word(t: Token, toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int
     elif kind == "NAME":
         t.used = True
         acc.names.append(value)
+        acc.plural = acc.plural or t.text in plural_forms()
     elif kind == "LETTER":
         t.used = True  # a letter the catalog has no block for is said to be missing
         acc.names.append(frozenset({letter_names().get(value, f"letter_{value.lower()}")}))

@@ -1,0 +1,271 @@
+"""Descriptions meet the scene: a Ref (language/frames.py) -> the objects the camera sees that it
+means, or a Refusal that says what is missing or asks which one was meant.
+
+Everything measured here (sizes, left/right, nearest) comes from the perceived views: what the
+user and the camera see, not the simulator's bookkeeping.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+from pfea_cli.knowledge import geometry
+from pfea_cli.knowledge.catalog import catalog
+from pfea_cli.language.frames import Ref
+from pfea_cli.language.lexicon import CATEGORY_NOUNS
+from pfea_cli.messages import ObjectView, Observation
+
+_CATEGORY_WORDS = {w for words in CATEGORY_NOUNS.values() for w in words}
+
+
+class Refusal(Exception):
+    """Nothing moves: say `message` (a question when `choices` are given)."""
+
+    def __init__(self, message: str, choices: tuple[str, ...] = (), phrase: str = "") -> None:
+        super().__init__(message)
+        self.choices = choices
+        """Labels of the candidates, best first, for 'which X?'."""
+        self.phrase = phrase
+
+
+@dataclass
+class Scene:
+    obs: Observation
+    right: tuple[float, float] = (0.0, 1.0)
+    """World xy direction that is 'right' for the user looking from the camera."""
+    front: tuple[float, float] = (1.0, 0.0)
+    """World xy direction towards the user."""
+    taken: set[str] = field(default_factory=set)
+    """Objects an earlier clause already took (for 'the rest', 'the third one')."""
+
+    @property
+    def movable(self) -> list[ObjectView]:
+        return [o for o in self.obs.objects if not o.is_container and not _fixture(o)]
+
+    def find(self, name: str) -> ObjectView | None:
+        return self.obs.find(name)
+
+
+def _fixture(o: ObjectView) -> bool:
+    entry = catalog().get(o.name)
+    return bool(entry and entry.fixture) or o.category == "mat"
+
+
+def article(label: str) -> str:
+    return "an" if label[:1].lower() in "aeiou" else "a"
+
+
+def label_of(name: str) -> str:
+    entry = catalog().get(name)
+    if entry is not None:
+        return entry.label
+    if name.startswith("letter_"):
+        return f"letter {name[7:].upper()} block"
+    return name.replace("_", " ")
+
+
+def the(views: Sequence[ObjectView]) -> str:
+    """'the apple', 'the apple and the pear', 'the apple, the pear and the orange'."""
+    names = [f"the {v.label}" for v in views]
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+
+
+def resolve(ref: Ref, scene: Scene, pool: list[ObjectView] | None = None) -> list[ObjectView]:
+    """The objects `ref` means among `pool` (default: the movable objects in view)."""
+    if ref.alternatives:
+        for alt in ref.alternatives:
+            try:
+                return resolve(alt, scene, pool)
+            except Refusal:
+                continue
+        raise Refusal(f"I don't see {ref.words or 'any of those'}")
+    pool = list(scene.movable if pool is None else pool)
+    chosen = _base(ref, scene, pool)
+    chosen = _filters(ref, chosen)
+    chosen = _exclude(ref, scene, chosen)
+    if not chosen:
+        raise Refusal(_missing(ref))
+    return _pick(ref, scene, chosen)
+
+
+def _base(ref: Ref, scene: Scene, pool: list[ObjectView]) -> list[ObjectView]:
+    chosen: list[ObjectView] = []
+    for group in ref.names:
+        chosen += [o for o in _named(group, ref, scene, pool) if o not in chosen]
+    if ref.categories:
+        chosen += [o for o in pool if o.category in ref.categories and o not in chosen]
+    if ref.rest:
+        left = [o for o in pool if o.name not in scene.taken]
+        return [o for o in left if not ref.categories or o.category in ref.categories]
+    if ref.ordinal is not None and not chosen:
+        return [o for o in pool if o.name not in scene.taken]
+    if not ref.names and not ref.categories:
+        chosen = list(pool)
+    return chosen
+
+
+def _named(group: frozenset[str], ref: Ref, scene: Scene, pool: list[ObjectView]) -> list[ObjectView]:
+    """The visible objects one name means ('the hammer' may be the claw hammer)."""
+    seen = [o for o in pool if o.name in group]
+    if seen:
+        if len(seen) > 1 and not ref.plural and len(ref.names) == 1 and not ref.quantity:
+            labels = tuple(o.label for o in seen)
+            raise Refusal(_which(ref.words, labels), labels, ref.words)
+        return seen
+    anywhere = [o for o in scene.obs.objects if o.name in group]
+    if anywhere:
+        raise Refusal(f"I can't move the {anywhere[0].label}")
+    name = sorted(group)[0]
+    label = label_of(name)
+    raise Refusal(f"I don't see {article(label)} {label}")
+
+
+def _which(words: str, labels: Sequence[str]) -> str:
+    head = words.split()[-1] if words else "one"
+    listed = ", ".join(f"the {lab}" for lab in labels[:-1]) + f" or the {labels[-1]}"
+    return f"which {head}: {listed}?"
+
+
+def _filters(ref: Ref, chosen: list[ObjectView]) -> list[ObjectView]:
+    tests: list[Callable[[ObjectView], bool]] = []
+    if ref.colors:
+        tests.append(lambda o: o.color in ref.colors)
+    for tag in ref.tags:
+        tests.append(lambda o, t=tag: t in _tags(o))
+    for tag in ref.not_tags:
+        tests.append(lambda o, t=tag: t not in _tags(o))
+    if ref.not_categories:
+        tests.append(lambda o: o.category not in ref.not_categories)
+    if ref.symmetric is not None:
+        tests.append(lambda o: o.attributes.get("symmetric") is ref.symmetric)
+    if ref.sides is not None:
+        tests.append(lambda o: o.attributes.get("sides") == ref.sides)
+    if ref.letter_before:
+        tests.append(lambda o: bool(_letter(o)) and _letter(o) < ref.letter_before)
+    if ref.letter_after:
+        tests.append(lambda o: bool(_letter(o)) and _letter(o) > ref.letter_after)
+    if ref.location == "table":
+        tests.append(lambda o: not o.attributes.get("inside"))
+    return [o for o in chosen if all(test(o) for test in tests)]
+
+
+def _tags(o: ObjectView) -> tuple[str, ...]:
+    tags = o.attributes.get("tags")
+    if tags is None:
+        entry = catalog().get(o.name)
+        tags = entry.tags if entry else ()
+    extra = ("round",) if o.attributes.get("shape") in ("sphere", "cylinder") else ()
+    return tuple(tags) + extra
+
+
+def _letter(o: ObjectView) -> str:
+    return str(o.attributes.get("letter") or "")
+
+
+def _exclude(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
+    drop: set[str] = set()
+    for ex in ref.exclude:
+        try:
+            drop |= {o.name for o in resolve(ex.with_(plural=True), scene)}
+        except Refusal:
+            continue  # 'everything except the pear' with no pear in view: nothing to leave out
+    return [o for o in chosen if o.name not in drop]
+
+
+def _missing(ref: Ref) -> str:
+    words = ref.words or "that"
+    for prefix in ("the ", "all the ", "all ", "every ", "each "):
+        if words.startswith(prefix):
+            words = words[len(prefix) :]
+    if ref.plural or ref.quantity in ("all", "each"):
+        return f"I don't see any {words} here"
+    return f"I don't see {article(words)} {words}"
+
+
+def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
+    """Narrow to what was asked for: the nearest / biggest / leftmost, N of them, one."""
+    if ref.nearest is not None:
+        anchor = resolve(ref.nearest.with_(plural=False), scene, list(scene.obs.objects))[0]
+        chosen = [o for o in chosen if o.name != anchor.name]
+        chosen.sort(key=lambda o: math.dist(o.position[:2], anchor.position[:2]))
+        return chosen[: ref.count or 1]
+    if ref.superlative is not None:
+        key = measure(ref.superlative[0], scene)
+        chosen = sorted(chosen, key=key, reverse=ref.superlative[1] == "max")
+        return chosen[: ref.count or 1]
+    if ref.count is not None:
+        if len(chosen) < ref.count:
+            raise Refusal(f"I see only {len(chosen)} {ref.words.split()[-1]}, not {ref.count}")
+        return sorted(chosen, key=lambda o: o.name)[: ref.count]
+    if ref.ordinal is not None:
+        if len(chosen) != 1:
+            raise Refusal(f"which one do you mean by '{ref.words}'?")
+        return chosen
+    if len(chosen) > 1 and not ref.plural and ref.quantity not in ("all", "each", "only"):
+        if not ref.definite or ref.quantity in ("any", "some"):
+            return chosen[:1]  # 'a fruit', 'any block': one will do
+        labels = tuple(o.label for o in chosen)
+        raise Refusal(_which(ref.words, labels), labels, ref.words)
+    return chosen
+
+
+def measure(quantity: str, scene: Scene) -> Callable[[ObjectView], float]:
+    """How big / tall / far left an object is, from its perceived extent and position."""
+
+    def size(o: ObjectView) -> float:
+        dx, dy, dz = (o.aabb_max[i] - o.aabb_min[i] for i in range(3))
+        return dx * dy * max(dz, 0.005)
+
+    def along(v: tuple[float, float], sign: float) -> Callable[[ObjectView], float]:
+        return lambda o: sign * (o.position[0] * v[0] + o.position[1] * v[1])
+
+    table: dict[str, Callable[[ObjectView], float]] = {
+        "size": size,
+        "height": lambda o: o.aabb_max[2] - o.aabb_min[2],
+        "length": lambda o: max(o.aabb_max[0] - o.aabb_min[0], o.aabb_max[1] - o.aabb_min[1]),
+        "sides": lambda o: float(o.attributes.get("sides") or 0),
+        "right": along(scene.right, 1.0),
+        "left": along(scene.right, -1.0),
+        "front": along(scene.front, 1.0),
+    }
+    return table.get(quantity, size)
+
+
+def resolve_dest(ref: Ref, relation: str, scene: Scene) -> list[ObjectView]:
+    """What a destination phrase means: containers first, then objects that take something on
+    top (for 'on'), then anything (for 'next to')."""
+    objects = list(scene.obs.objects)
+    if relation in ("in", "on"):
+        holders = [o for o in objects if o.is_container or supports(o)]
+        try:
+            return resolve(ref, scene, holders)
+        except Refusal:
+            pass
+        found = resolve(ref, scene, objects)  # a real object that cannot take anything
+        what = found[0].label
+        if relation == "in":
+            raise Refusal(f"I can't put things in the {what}: it isn't a container")
+        raise Refusal(f"I can't put anything on the {what}")
+    return resolve(ref, scene, objects)
+
+
+def supports(o: ObjectView) -> bool:
+    value = o.attributes.get("supports")
+    if value is None:
+        entry = catalog().get(o.name)
+        value = bool(entry and (entry.supports or entry.container))
+    return bool(value)
+
+
+def category_noun(words: str) -> bool:
+    return words.split()[-1] in _CATEGORY_WORDS if words else False
+
+
+def is_inside(o: ObjectView, scene: Scene) -> ObjectView | None:
+    """The container `o` lies in, if any."""
+    for c in scene.obs.objects:
+        if c.is_container and c.name != o.name and geometry.is_in(o, c):
+            return c
+    return None
