@@ -193,7 +193,7 @@ def test_match_same_and_different_colour() -> None:
 @pytest.mark.parametrize(
     "clause, message",
     [
-        ({"pred": "near", "objects": "all"}, "unknown goal predicate"),
+        ({"pred": "beside", "objects": "all"}, "unknown goal predicate"),
         (in_("dragonfruit", "red_bowl"), "'dragonfruit', which is not in the scene"),
         (in_("shape:round", "red_bowl"), "unknown selector 'shape:round'"),
         (in_("most:letters", "red_bowl"), "no object has 'letters'"),

@@ -93,6 +93,8 @@ class Entry:
 
     def attributes(self) -> dict[str, Any]:
         a: dict[str, Any] = {"container": self.container, "shape": self.shape}
+        if self.fixture:
+            a["fixture"] = True
         if self.sides is not None:
             a["sides"] = self.sides
             a["corners"] = self.sides
