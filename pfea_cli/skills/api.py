@@ -7,6 +7,10 @@ SKILL_API: dict[str, str] = {
     "pick_place": "vlamove.pick_place(obj, target): pick up `obj` and put it in/on `target` "
     "(a container, plate or another object); then return home.",
     "stack_on": "vlamove.stack_on(obj, base): pick up `obj` and set it squarely on top of `base`.",
+    "put_near": 'vlamove.put_near(obj, reference, side=""): pick up `obj` and put it down on the '
+    "table next to `reference`, 4-6 cm from it; `side` is where as the user sees the table: "
+    '"left", "right", "front" (towards the user) or "behind"; "" takes the nearest free side. '
+    "Fails, moving nothing, when there is no free spot; then returns home.",
     "pick": "vlamove.pick(obj): grasp `obj` and lift it.",
     "place": "vlamove.place(target): put the held object in/on `target` and release it.",
     "home": "vlamove.home(): move the arm to its home pose, out of the camera's view.",

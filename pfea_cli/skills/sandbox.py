@@ -105,18 +105,26 @@ class SkillCall:
     line: int
 
 
-def _parameters() -> dict[str, tuple[str, ...]]:
+def _parameters() -> tuple[dict[str, tuple[str, ...]], dict[str, dict[str, Any]]]:
     params: dict[str, tuple[str, ...]] = {}
+    defaults: dict[str, dict[str, Any]] = {}
     for name, doc in SKILL_API.items():
         match = _SIGNATURE.match(doc)
         if match is None or match.group(1) != name:
             raise RuntimeError(f"SKILL_API[{name!r}] must start with its signature, e.g. {name}()")
-        params[name] = tuple(p.strip() for p in match.group(2).split(",") if p.strip())
-    return params
+        names, given = [], {}
+        for p in (p.strip() for p in match.group(2).split(",") if p.strip()):
+            pname, eq, default = (s.strip() for s in p.partition("="))
+            names.append(pname)
+            if eq:
+                given[pname] = ast.literal_eval(default)
+        params[name], defaults[name] = tuple(names), given
+    return params, defaults
 
 
-PARAMETERS: dict[str, tuple[str, ...]] = _parameters()
-"""Skill name -> parameter names, read from the signatures at the head of each SKILL_API entry."""
+PARAMETERS, DEFAULTS = _parameters()
+"""Skill name -> parameter names, and -> {parameter: default} for the optional ones; read from
+the signatures at the head of each SKILL_API entry (`put_near(obj, reference, side="")`)."""
 
 _ALLOWED = ", ".join(f"vlamove.{n}" for n in PARAMETERS if n != "say") + ", say"
 
@@ -193,7 +201,8 @@ def _literal(node: ast.expr, line: int) -> str | int | float | bool:
 def _check_call(call: ast.Call, line: int) -> SkillCall:
     skill = _skill_name(call.func, line)
     params = PARAMETERS[skill]
-    signature = f"{'' if skill == 'say' else 'vlamove.'}{skill}({', '.join(params)})"
+    shown = [f"{p}={DEFAULTS[skill][p]!r}" if p in DEFAULTS[skill] else p for p in params]
+    signature = f"{'' if skill == 'say' else 'vlamove.'}{skill}({', '.join(shown)})"
     bound: dict[str, str | int | float | bool] = {}
     for i, arg in enumerate(call.args):
         if isinstance(arg, ast.Starred):
@@ -209,6 +218,13 @@ def _check_call(call: ast.Call, line: int) -> SkillCall:
         if kw.arg in bound:
             raise SandboxError(f"line {line}: `{kw.arg}` is given twice: {signature}")
         bound[kw.arg] = _literal(kw.value, line)
+    for p, default in DEFAULTS[skill].items():
+        if p not in bound:
+            bound[p] = default
+        elif type(bound[p]) is not type(default):
+            raise SandboxError(
+                f"line {line}: `{p}` must be a {type(default).__name__} literal: {signature}"
+            )
     missing = [p for p in params if p not in bound]
     if missing:
         raise SandboxError(f"line {line}: {skill} is missing {', '.join(missing)}: {signature}")

@@ -4,6 +4,7 @@ Skills get an Arm and a Detector, never the simulator. Each one looks (detector)
 object phrases, moves through the arm (whose safety limits apply to every target), and returns a
 SkillResult: expected failures (not visible, ambiguous, slipped, unreachable) are results, not
 exceptions. After a grasp the arm lifts, moves, places and returns home, as in the paper.
+`put_near` also looks again afterwards and reports where the object came to rest.
 """
 
 from __future__ import annotations
@@ -15,16 +16,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pfea_cli.knowledge.geometry import (
+    DEFAULT_VIEW,
+    SIDES,
+    TABLE_Z,
+    View,
+    footprint,
+    inside,
+    view_from_cam_to_world,
+)
 from pfea_cli.messages import ObjectView, Observation, SkillResult
 from pfea_cli.perception.detect import Detector
 from pfea_cli.perception.grounding import GroundingError, ground
 from pfea_cli.robots.arm import Arm, ArmError, Pose
+from pfea_cli.skills.placement import PHRASES, spot_beside, where_it_rests
 
 log = logging.getLogger(__name__)
 
 RELEASE_GAP_M = 0.012
 """The held object's bottom is this far above the surface when the fingers open."""
 WALL_MARGIN_M = 0.015
+VIEW_MARGIN_PX = 8
+"""A put-down object must lie this far inside the image to be checked afterwards."""
 STUCK = "something is stuck in the gripper; please take it off"
 
 
@@ -75,6 +88,71 @@ class Skills:
             return self._record(SkillResult("stack_on", (obj, base), False, picked.message))
         placed = self._place(base, stack=True, skill="stack_on")
         return self._record(SkillResult("stack_on", (obj, base), placed.ok, placed.message))
+
+    def put_near(self, obj: str, reference: str, side: str = "") -> SkillResult:
+        """Put `obj` down on the table next to `reference`, on `side` as the user sees it."""
+        args = (obj, reference, side)
+        side = str(side).strip().lower()
+        if side not in ("", *SIDES):
+            return self._fail("put_near", args, f"side must be left, right, front, behind or "
+                              f"'' (any), not '{side}'")  # fmt: skip
+        self._expect(obj, reference)
+        obs = self._look()
+        try:
+            view = ground(obj, obs)
+            ref = ground(reference, obs, exclude=(view.name,))
+        except GroundingError as exc:
+            return self._fail("put_near", args, str(exc))
+        user = self.user_view()
+        spot = spot_beside(view, ref, obs.objects, side, user, self._placeable)
+        if spot is None:
+            return self._fail("put_near", args, f"there is no free spot {PHRASES[side]} the "
+                              f"{ref.label} that I can reach and see")  # fmt: skip
+        picked = self._pick(obj)
+        if not picked.ok or self.held is None:
+            return self._record(SkillResult("put_near", args, False, picked.message))
+        held = self.held
+        release_z = TABLE_Z + held.grasp_height_m + RELEASE_GAP_M
+        try:
+            why = self._set_down(spot.x, spot.y, release_z, max(release_z, ref.top_z),
+                                 self.arm.tool_pose().yaw)  # fmt: skip
+        except ArmError as exc:
+            self._drop_and_home()
+            why = f"could not put the {held.view.label} {PHRASES[side]} the {ref.label}: {exc}"
+        if why:
+            return self._fail("put_near", args, why)
+        after = self._look()  # where did it come to rest? (a sphere rolls)
+        now = after.find(held.view.name)
+        ok, message = where_it_rests(now, after.find(ref.name) or ref, side, user, after.objects)
+        return self._record(SkillResult("put_near", args, ok, message))
+
+    def user_view(self) -> View:
+        """Left/right/front/behind as the user sees the table: from the detector's camera."""
+        camera = getattr(self.detector, "camera", None)
+        if camera is None:
+            return DEFAULT_VIEW
+        try:
+            return view_from_cam_to_world(np.asarray(camera.cam_to_world).tolist())
+        except ValueError:
+            return DEFAULT_VIEW
+
+    def _placeable(self, there: ObjectView) -> bool:
+        """Inside the arm's workspace and wholly in the camera's view (to check it afterwards)."""
+        limits = getattr(self.arm, "limits", None)
+        if limits is not None:
+            lo, hi = limits.settings.workspace_min, limits.settings.workspace_max
+            x, y = there.position[0], there.position[1]
+            if not (lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1]):
+                return False
+        camera = getattr(self.detector, "camera", None)
+        if camera is None:
+            return True
+        z0, z1 = there.aabb_min[2], there.aabb_max[2]
+        pts = np.array([(px, py, z) for px, py in footprint(there) for z in (z0, z1)])
+        u, v, depth = camera.project(pts).T
+        i, m = camera.intrinsics, VIEW_MARGIN_PX
+        seen = (u >= m) & (u <= i.width - m) & (v >= m) & (v <= i.height - m) & (depth > 0)
+        return bool(seen.all())
 
     def pick(self, obj: str) -> SkillResult:
         self._expect(obj)
@@ -177,40 +255,53 @@ class Skills:
             relation = "on" if view.category == "plate" else "in"
         release_z = surface + held.grasp_height_m + RELEASE_GAP_M
         try:
-            self.arm.move_to(Pose(x, y, max(release_z, view.aabb_max[2]) + self.approach_m, yaw))
-            if not self.arm.holding():
-                self.held = None
-                self._safe_home()
-                return self._fail(skill, args, f"I dropped the {held.view.label} on the way")
-            above = Pose(x, y, max(release_z, view.aabb_max[2]) + self.approach_m, yaw)
-            released = False
-            for _ in range(2):  # a long object can wedge in the open fingers: put it down again
-                self.arm.move_to(Pose(x, y, release_z, yaw), speed=0.2)
-                self.arm.open_gripper()
-                self.arm.move_to(above, speed=0.3)
-                if not self.arm.holding():
-                    released = True
-                    break
-            self.held = None
-            if not released:
-                self._safe_home()
-                return self._fail(skill, args, STUCK)
-            self.arm.home()
+            why = self._set_down(x, y, release_z, max(release_z, view.aabb_max[2]), yaw)
         except ArmError as exc:
-            self.arm.open_gripper()
-            self.held = None
-            self._safe_home()
+            self._drop_and_home()
             return self._fail(
                 skill,
                 args,
                 f"could not put the {held.view.label} {relation} the {view.label}: {exc}",
             )
+        if why:
+            return self._fail(skill, args, why)
         verb = "stacked" if stack else "placed"
         return self._record(
             SkillResult(
                 skill, args, True, f"{verb} the {held.view.label} {relation} the {view.label}"
             )
         )
+
+    def _set_down(self, x: float, y: float, release_z: float, clear_z: float, yaw: float) -> str:
+        """Carry the held object above (x, y), lower it to `release_z`, let go and go home;
+        '' when it is down, else what went wrong. `clear_z`: the highest thing below the path."""
+        held = self.held
+        assert held is not None
+        above = Pose(x, y, clear_z + self.approach_m, yaw)
+        self.arm.move_to(above)
+        if not self.arm.holding():
+            self.held = None
+            self._safe_home()
+            return f"I dropped the {held.view.label} on the way"
+        released = False
+        for _ in range(2):  # a long object can wedge in the open fingers: put it down again
+            self.arm.move_to(Pose(x, y, release_z, yaw), speed=0.2)
+            self.arm.open_gripper()
+            self.arm.move_to(above, speed=0.3)
+            if not self.arm.holding():
+                released = True
+                break
+        self.held = None
+        if not released:
+            self._safe_home()
+            return STUCK
+        self.arm.home()
+        return ""
+
+    def _drop_and_home(self) -> None:
+        self.arm.open_gripper()
+        self.held = None
+        self._safe_home()
 
     def _put_back(self, held: _Held) -> None:
         """Target not found: set the object down where it was instead of keeping it in the air."""
@@ -261,8 +352,6 @@ def _wrap(a: float) -> float:
 
 def free_spot(container: ObjectView, obs: Observation, held: ObjectView) -> tuple[float, float]:
     """The point inside the container's footprint farthest from what is already in it."""
-    from pfea_cli.knowledge.geometry import footprint, inside
-
     poly = footprint(container)
     r = max(held.aabb_max[0] - held.aabb_min[0], held.aabb_max[1] - held.aabb_min[1]) / 2
     margin = WALL_MARGIN_M + min(r, 0.05)

@@ -1,0 +1,143 @@
+"""Where to put something down on the table next to a reference: a free spot on a side.
+
+Pure functions of the perceived views (no arm, no simulator): `spot_beside` proposes centres on
+the asked side (or every side), a few centimetres off the reference's footprint, and keeps the
+first whose footprint clears everything else, lies inside the workspace and in the camera's
+view. The goal predicates (knowledge/goals) judge the same geometry afterwards.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from pfea_cli.knowledge.geometry import (
+    NEAR_GAP_M,
+    SIDES,
+    View,
+    centre,
+    footprint,
+    footprint_gap,
+    half_extent,
+    on_table,
+    polygon_gap,
+    side_problem,
+)
+from pfea_cli.messages import ObjectView
+
+GAPS_M = (0.05, 0.045, 0.055, 0.04, 0.06)
+"""Gaps between the two footprints to try, best first (the skill promises 4-6 cm)."""
+MIN_GAP_M, MAX_GAP_M = 0.035, 0.08
+"""Bounds on the footprint gap of a shifted candidate (a round reference curves away)."""
+SHIFTS_M = (0.0, 0.02, -0.02, 0.04, -0.04, 0.06, -0.06)
+"""Sideways shifts (across the side's direction) to try when the straight spot is taken."""
+CLEAR_M = 0.025
+"""Free space kept between the put-down object's footprint and every other object's; the
+opening fingers need about this much beside the object."""
+PHRASES = {"": "next to", "left": "left of", "right": "right of",
+           "front": "in front of", "behind": "behind"}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Spot:
+    x: float
+    y: float
+    """Where the object's centre goes, metres (world)."""
+    side: str
+    """The side of the reference it is on ('left', 'right', 'front', 'behind')."""
+
+
+def moved_to(view: ObjectView, x: float, y: float, z0: float) -> ObjectView:
+    """The same object with its centre at (x, y) and its bottom at z0 (same orientation)."""
+    cx, cy = centre(view)
+    dx, dy, dz = x - cx, y - cy, z0 - view.aabb_min[2]
+    fp = view.attributes.get("footprint")
+    attrs = dict(view.attributes)
+    if fp:
+        attrs["footprint"] = [(px + dx, py + dy) for px, py in fp]
+    (x0, y0, z0_), (x1, y1, z1) = view.aabb_min, view.aabb_max
+    return dataclasses.replace(
+        view,
+        position=(x, y, view.position[2] + dz),
+        aabb_min=(x0 + dx, y0 + dy, z0_ + dz),
+        aabb_max=(x1 + dx, y1 + dy, z1 + dz),
+        attributes=attrs,
+    )
+
+
+def spot_beside(
+    held: ObjectView,
+    ref: ObjectView,
+    others: Sequence[ObjectView],
+    side: str,
+    view: View,
+    allowed: Callable[[ObjectView], bool] = lambda v: True,
+) -> Spot | None:
+    """A free spot for `held` next to `ref`: on `side`, or ('') on whichever free side is
+    nearest to where `held` is now. `others`: everything else on the table (`held` and `ref`
+    are skipped). `allowed`: the workspace / camera-view test for a candidate placement."""
+    if side and side not in SIDES:
+        raise ValueError(f"side must be one of {', '.join(SIDES)} or '' (any), not '{side}'")
+    blockers = [o for o in others if o.name not in (held.name, ref.name)]
+    sides = (side,) if side else SIDES
+    found = (_first_free(held, ref, blockers, sd, view, allowed) for sd in sides)
+    spots = [s for s in found if s is not None]
+    if not spots:
+        return None
+    hx, hy = centre(held)
+    return min(spots, key=lambda s: math.hypot(s.x - hx, s.y - hy))
+
+
+def _first_free(
+    held: ObjectView,
+    ref: ObjectView,
+    blockers: Sequence[ObjectView],
+    side: str,
+    view: View,
+    allowed: Callable[[ObjectView], bool],
+) -> Spot | None:
+    u = view.direction(side)
+    w = (-u[1], u[0])
+    rx, ry = centre(ref)
+    # The held object's reach back towards the reference, so the gap is footprint to footprint.
+    back = half_extent(held, (-u[0], -u[1]))
+    for gap in GAPS_M:
+        along = half_extent(ref, u) + gap + back
+        for shift in SHIFTS_M:
+            x, y = rx + u[0] * along + w[0] * shift, ry + u[1] * along + w[1] * shift
+            there = moved_to(held, x, y, held.aabb_min[2])
+            if side_problem(there, ref, side, view):
+                continue
+            if not MIN_GAP_M <= footprint_gap(there, ref) <= MAX_GAP_M:
+                continue
+            fp = footprint(there)
+            if any(polygon_gap(fp, footprint(o)) < CLEAR_M for o in blockers):
+                continue
+            if allowed(there):
+                return Spot(x, y, side)
+    return None
+
+
+def where_it_rests(
+    obj: ObjectView | None, ref: ObjectView, side: str, view: View, state: Sequence[ObjectView]
+) -> tuple[bool, str]:
+    """After putting `obj` down: whether it is where it was meant to be, and a sentence that
+    says where it actually came to rest ('the apple is left of the cup')."""
+    if obj is None:
+        return False, f"I can't see it next to the {ref.label} after putting it down"
+    if not on_table(obj, state):
+        return False, f"the {obj.label} did not come to rest on the table"
+    gap = footprint_gap(obj, ref)
+    actual = next((s for s in SIDES if not side_problem(obj, ref, s, view)), "")
+    if side and actual != side:
+        why = side_problem(obj, ref, side, view)
+        return False, (
+            f"the {obj.label} came to rest {gap:.2f} m from the {ref.label}, "
+            f"not {PHRASES[side]} it ({why})"
+        )
+    if gap > NEAR_GAP_M:
+        return False, f"the {obj.label} came to rest {gap:.2f} m from the {ref.label}, too far"
+    where = PHRASES[actual] if actual else "next to"
+    return True, f"put the {obj.label} {where} the {ref.label}"
