@@ -8,7 +8,7 @@ import numpy as np
 
 from pfea_cli.config import Config
 from pfea_cli.knowledge import goals
-from pfea_cli.knowledge.geometry import DEFAULT_VIEW, view_from_cam_to_world
+from pfea_cli.knowledge.geometry import DEFAULT_VIEW, on_table, view_from_cam_to_world
 from pfea_cli.rigs.sim_rig import make_detector
 from pfea_cli.sim.scenes import build_scene
 
@@ -44,6 +44,16 @@ def test_fixtures_are_never_scene_objects() -> None:
         assert "desk_mat" in world.fixtures
         truth = world.true_views()
         seen = make_detector(cfg, world).observe()
+        with_mat = world.true_views(fixtures=True)
     assert "desk_mat" not in {v.name for v in truth}
     assert "desk_mat" not in seen.names
-    assert "desk_mat" not in {v.name for v in goals.select(truth, "all")}
+    # The goal checker may be given the furniture ('put the marker on the mat'): it is never one
+    # of 'all', never 'the leftmost', and what lies on it still stands on the table.
+    mat = next(v for v in with_mat if v.name == "desk_mat")
+    assert mat.attributes["fixture"] and mat.aabb_max[2] < 0.01
+    assert goals.select(with_mat, "all") == goals.select(truth, "all")
+    assert goals.select(with_mat, "leftmost") == goals.select(truth, "leftmost")
+    on_mat = [v for v in truth if goals.holds(with_mat, [{"pred": "on", "objects": v.name,
+                                                        "base": "desk_mat"}])]  # fmt: skip
+    assert on_mat, "some objects start on the mat"
+    assert all(on_table(v, with_mat) for v in on_mat if v.name != "box")

@@ -170,10 +170,13 @@ def footprint_gap(obj: ObjectView, ref: ObjectView) -> float:
 
 
 def on_table(obj: ObjectView, others: Sequence[ObjectView]) -> bool:
-    """Resting on the table itself: its bottom at the table top and not in or on anything."""
+    """Resting on the table itself: its bottom at the table top and not in or on anything (a
+    flat fixture such as a desk mat is part of the table)."""
     if abs(obj.aabb_min[2] - TABLE_Z) > ON_TABLE_TOL_M:
         return False
-    return not any(is_on(obj, o) for o in others if o.name != obj.name)
+    return not any(
+        is_on(obj, o) for o in others if o.name != obj.name and not o.attributes.get("fixture")
+    )
 
 
 def volume(view: ObjectView) -> float:

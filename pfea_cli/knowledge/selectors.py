@@ -79,6 +79,8 @@ def _narrow(
             raise GoalError(f"selector '{term}': no object has '{val}'")
         best = (max if key == "most" else min)(v.attributes[val] for v in have)
         return [v for v in have if v.attributes[val] == best]
+    if term in POSITIONAL or term in SIZES or key == "nearest":
+        views = [v for v in views if not is_fixture(v)]  # furniture is never 'the leftmost'
     if term in POSITIONAL:
         axis, pick = POSITIONAL[term]
         u = view.right if axis == "right" else view.front

@@ -2,12 +2,12 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from pfea_cli.config import Config
 from pfea_cli.knowledge import goals
-from pfea_cli.messages import SkillResult
+from pfea_cli.messages import ObjectView, SkillResult
 from pfea_cli.perception import engines
 from pfea_cli.perception.detect import Detector, SimMaskDetector
 from pfea_cli.sim.scenes import build_scene
@@ -39,9 +39,14 @@ class Rig:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def goal_problems(self, goal) -> list[str]:
-        """What is wrong with the simulator's TRUE state (held objects don't count as placed)."""
-        return goals.check(self.world.true_views(), goal)
+    def truth(self) -> tuple[ObjectView, ...]:
+        """The simulator's TRUE state, furniture included (a goal may say 'on the mat')."""
+        return self.world.true_views(fixtures=True)
+
+    def goal_problems(self, goal, initial: Sequence[ObjectView] | None = None) -> list[str]:
+        """What is wrong with the simulator's TRUE state (held objects don't count as placed);
+        `initial`: the starting truth, for `unmoved` and selectors such as 'leftmost'."""
+        return goals.check(self.truth(), goal, initial=initial)
 
 
 def make_detector(cfg: Config, world: World) -> Detector:

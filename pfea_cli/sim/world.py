@@ -88,6 +88,7 @@ class World:
         self.entries: dict[str, Entry] = {}
         self.fixtures: dict[str, int] = {}
         """Furniture such as a desk mat: rendered, collides, but not an object of the scene."""
+        self.fixture_entries: dict[str, Entry] = {}
 
     # --- lifecycle ---
 
@@ -119,6 +120,7 @@ class World:
         body = objects.build(self.cid, entry, x, y, yaw)
         if entry.fixture:
             self.fixtures[entry.name] = body
+            self.fixture_entries[entry.name] = entry
             return body
         self.bodies[entry.name] = body
         self.entries[entry.name] = entry
@@ -162,11 +164,14 @@ class World:
         self._frame = (self.steps, frame)
         return frame
 
-    def true_views(self) -> tuple[ObjectView, ...]:
-        """Every object's true pose and bounding box (the goal checker's ground truth)."""
+    def true_views(self, fixtures: bool = False) -> tuple[ObjectView, ...]:
+        """Every object's true pose and bounding box (the goal checker's ground truth); with
+        `fixtures`, the furniture too (attributes['fixture']: a goal may say 'on the mat')."""
         views = []
-        for name, body in self.bodies.items():
-            e = self.entries[name]
+        items = [(n, b, self.entries[n]) for n, b in self.bodies.items()]
+        if fixtures:
+            items += [(n, b, self.fixture_entries[n]) for n, b in self.fixtures.items()]
+        for name, body, e in items:
             pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=self.cid)
             lo, hi = p.getAABB(body, physicsClientId=self.cid)
             yaw = p.getEulerFromQuaternion(orn)[2]
