@@ -99,6 +99,8 @@ class Entry:
         a: dict[str, Any] = {"container": self.container, "shape": self.shape}
         a["tags"] = self.tags
         a["supports"] = self.supports or self.container
+        if self.fixture:
+            a["fixture"] = True
         if self.sides is not None:
             a["sides"] = self.sides
             a["corners"] = self.sides
