@@ -9,7 +9,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from pfea_cli.agent.brain import Brain, BrainError
@@ -77,6 +77,33 @@ class RunResult:
         }
 
 
+@dataclass
+class _Run:
+    result: RunResult
+    instruction: str
+    feedback: str = ""
+    initial: Observation | None = None
+    """The scene when the user spoke: what 'leave it where it is' refers to."""
+
+
+def _held_since_start(plan: Plan, initial: Observation) -> Plan:
+    """`unmoved` clauses measure from where things were when the instruction was given, not
+    from where a failed attempt left them."""
+    if not any(c.get("pred") == "unmoved" for c in plan.goal):
+        return plan
+    goal = []
+    for clause in plan.goal:
+        if clause.get("pred") == "unmoved":
+            at = {}
+            for name in clause.get("objects", []):
+                view = initial.find(name) if isinstance(name, str) else None
+                if view is not None:
+                    at[name] = [round(view.position[0], 4), round(view.position[1], 4)]
+            clause = {**clause, "at": at}
+        goal.append(clause)
+    return replace(plan, goal=tuple(goal))
+
+
 class AgentLoop:
     def __init__(
         self,
@@ -130,82 +157,97 @@ class AgentLoop:
     def run(self, instruction: str, seen: Observation | None = None) -> RunResult:
         """`seen`: an observation of the scene as it is now, already taken (the daemon's look
         before transcribing), used for the first attempt instead of observing again."""
-        result = RunResult(instruction, brain=self.brain.name)
+        run = _Run(RunResult(instruction, brain=self.brain.name), instruction)
         self.stopped = False
-        feedback = ""
         for attempt_no in range(1, self.max_attempts + 1):
             if attempt_no == 1 and seen is not None:
                 obs = seen
             else:
-                obs = self._timed(result, "observe", self.detector.observe)
-            if attempt_no == 1 and self.near_miss_max_ratio > 0:
-                instruction, fixes = near_miss.correct(instruction, obs, self.near_miss_max_ratio)
-                for fix in fixes:
-                    self.report(fix.note[:1].upper() + fix.note[1:] + ".")
-                result.heard_as = instruction if fixes else ""
-            try:
-                plan: Plan = self._think(
-                    result, "plan", lambda b: b.plan(instruction, obs, feedback)
-                )
-            except BrainError as exc:
-                result.message = f"I could not plan that: {exc}"
-                self.report(result.message)
-                return result
-            attempt = Attempt(plan)
-            result.attempts.append(attempt)
-            if not plan.steps and plan.choices and self.ask is not None:
-                clarified = self._clarify(instruction, plan)
-                if clarified is None:
-                    result.message = "Cancelled; nothing moved."
-                    self.report(result.message)
-                    return result
-                instruction = result.heard_as = clarified
-                continue
-            if not plan.steps and plan.goal:
-                # Nothing left to do by the plan's reckoning: the evaluator still has the last word.
-                verdict = self._think(result, "evaluate", lambda b: b.evaluate(plan, obs))
-                attempt.verdict = verdict
-                result.success = verdict.success
-                result.message = (
-                    plan.message if verdict.success else f"I am stuck: {verdict.reason}"
-                )
-                self.report(result.message[:1].upper() + result.message[1:])
-                return result
-            if not plan.steps:
-                result.message = plan.message or "I have no steps for that."
-                self.report(result.message[:1].upper() + result.message[1:])
-                return result
-            replan = any(a.plan.steps for a in result.attempts[:-1])
-            header = f"New plan (attempt {attempt_no})" if replan else "Plan"
-            self.report(
-                f"{header}: " + " ".join(f"{i}) {s.text}" for i, s in enumerate(plan.steps, 1))
+                obs = self._timed(run.result, "observe", self.detector.observe)
+            if run.initial is None:
+                run.initial = obs
+                self._hear_near_misses(run, obs)
+            if self._attempt(run, attempt_no, obs):
+                return run.result
+        return self._give_up(run.result, run.feedback)
+
+    def _hear_near_misses(self, run: _Run, obs: Observation) -> None:
+        if self.near_miss_max_ratio <= 0:
+            return
+        text, fixes = near_miss.correct(run.instruction, obs, self.near_miss_max_ratio)
+        for fix in fixes:
+            self.report(fix.note[:1].upper() + fix.note[1:] + ".")
+        run.instruction = text
+        run.result.heard_as = text if fixes else ""
+
+    def _attempt(self, run: _Run, attempt_no: int, obs: Observation) -> bool:
+        """One round of plan -> execute -> evaluate; True when the run is over."""
+        result = run.result
+        try:
+            plan = self._think(result, "plan", lambda b: b.plan(run.instruction, obs, run.feedback))
+        except BrainError as exc:
+            return self._finish(result, f"I could not plan that: {exc}")
+        plan = _held_since_start(plan, run.initial or obs)
+        attempt = Attempt(plan)
+        result.attempts.append(attempt)
+        if not plan.steps and plan.choices and self.ask is not None:
+            clarified = self._clarify(run.instruction, plan)
+            if clarified is None:
+                return self._finish(result, "Cancelled; nothing moved.")
+            run.instruction = result.heard_as = clarified
+            return False
+        if not plan.steps:
+            return self._nothing_to_do(result, attempt, obs)
+        replan = any(a.plan.steps for a in result.attempts[:-1])
+        header = f"New plan (attempt {attempt_no})" if replan else "Plan"
+        self.report(f"{header}: " + " ".join(f"{i}) {s.text}" for i, s in enumerate(plan.steps, 1)))
+        self._execute(result, attempt, obs, run.feedback)
+        if self.stopped:
+            return self._finish(result, "Stopped.")
+        if not self.use_evaluator:
+            result.success = all(r.ok for r in attempt.results)
+            return self._finish(result, "Done." if result.success else "Some steps failed.")
+        return self._judge(run, attempt, attempt_no)
+
+    def _nothing_to_do(self, result: RunResult, attempt: Attempt, obs: Observation) -> bool:
+        plan = attempt.plan
+        if not plan.goal:
+            return self._finish(result, plan.message or "I have no steps for that.")
+        # Nothing left to do by the plan's reckoning: the evaluator still has the last word.
+        verdict = self._think(result, "evaluate", lambda b: b.evaluate(plan, obs))
+        attempt.verdict = verdict
+        result.success = verdict.success
+        return self._finish(
+            result, plan.message if verdict.success else f"I am stuck: {verdict.reason}"
+        )
+
+    def _judge(self, run: _Run, attempt: Attempt, attempt_no: int) -> bool:
+        result = run.result
+        after: Observation = self._timed(result, "observe", self.detector.observe)
+        try:
+            verdict: Verdict = self._think(
+                result, "evaluate", lambda b: b.evaluate(attempt.plan, after)
             )
-            self._execute(result, attempt, obs, feedback)
-            if self.stopped:
-                result.message = "Stopped."
-                self.report(result.message)
-                return result
-            if not self.use_evaluator:
-                result.success = all(r.ok for r in attempt.results)
-                result.message = "Done." if result.success else "Some steps failed."
-                self.report(result.message)
-                return result
-            after: Observation = self._timed(result, "observe", self.detector.observe)
-            try:
-                verdict: Verdict = self._think(
-                    result, "evaluate", lambda b: b.evaluate(plan, after)
-                )
-            except BrainError as exc:
-                verdict = Verdict(False, f"the evaluator failed: {exc}")
-            attempt.verdict = verdict
-            if verdict.success:
-                result.success = True
-                result.message = f"Done: {verdict.reason}"
-                self.report(result.message)
-                return result
-            feedback = verdict.reason
-            more = attempt_no < self.max_attempts
-            self.report(f"Not done yet: {verdict.reason}." + (" Trying again." if more else ""))
+        except BrainError as exc:
+            verdict = Verdict(False, f"the evaluator failed: {exc}")
+        if verdict.success and not any(r.skill != "say" for r in attempt.results):
+            # Nothing ran this round, and the goal did not hold before it: not done.
+            verdict = Verdict(False, "none of the steps ran")
+        attempt.verdict = verdict
+        if verdict.success:
+            result.success = True
+            return self._finish(result, f"Done: {verdict.reason}")
+        run.feedback = verdict.reason
+        more = attempt_no < self.max_attempts
+        self.report(f"Not done yet: {verdict.reason}." + (" Trying again." if more else ""))
+        return False
+
+    def _finish(self, result: RunResult, message: str) -> bool:
+        result.message = message
+        self.report(message[:1].upper() + message[1:])
+        return True
+
+    def _give_up(self, result: RunResult, feedback: str) -> RunResult:
         result.message = f"I gave up after {self.max_attempts} attempts; still left: {feedback}"
         self.report(result.message)
         return result

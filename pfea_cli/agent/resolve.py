@@ -39,6 +39,8 @@ class Scene:
     """World xy direction towards the user."""
     taken: set[str] = field(default_factory=set)
     """Objects an earlier clause already took (for 'the rest', 'the third one')."""
+    kept: set[str] = field(default_factory=set)
+    """Objects the user said to leave alone: no 'everything' or 'the blocks' takes them."""
 
     @property
     def movable(self) -> list[ObjectView]:
@@ -84,6 +86,10 @@ def resolve(ref: Ref, scene: Scene, pool: list[ObjectView] | None = None) -> lis
     pool = list(scene.movable if pool is None else pool)
     chosen = _base(ref, scene, pool)
     chosen = _filters(ref, chosen)
+    if ref.location == "table":
+        chosen = [o for o in chosen if is_inside(o, scene) is None]
+    named = ref.named()
+    chosen = [o for o in chosen if o.name not in scene.kept or o.name in named]
     chosen = _exclude(ref, scene, chosen)
     if not chosen:
         raise Refusal(_missing(ref))
@@ -92,8 +98,9 @@ def resolve(ref: Ref, scene: Scene, pool: list[ObjectView] | None = None) -> lis
 
 def _base(ref: Ref, scene: Scene, pool: list[ObjectView]) -> list[ObjectView]:
     chosen: list[ObjectView] = []
-    for group in ref.names:
-        chosen += [o for o in _named(group, ref, scene, pool) if o not in chosen]
+    for k, group in enumerate(ref.names):
+        words = ref.name_words[k] if k < len(ref.name_words) else ""
+        chosen += [o for o in _named(group, words, scene, pool) if o not in chosen]
     if ref.categories:
         chosen += [o for o in pool if o.category in ref.categories and o not in chosen]
     if ref.rest:
@@ -106,14 +113,17 @@ def _base(ref: Ref, scene: Scene, pool: list[ObjectView]) -> list[ObjectView]:
     return chosen
 
 
-def _named(group: frozenset[str], ref: Ref, scene: Scene, pool: list[ObjectView]) -> list[ObjectView]:
-    """The visible objects one name means ('the hammer' may be the claw hammer)."""
+def _named(
+    group: frozenset[str], words: str, scene: Scene, pool: list[ObjectView]
+) -> list[ObjectView]:
+    """The visible objects one name means ('the hammer' may be the claw hammer, 'the red
+    block' in a scene without the red cube is whatever red block is there)."""
     seen = [o for o in pool if o.name in group]
     if seen:
-        if len(seen) > 1 and not ref.plural and len(ref.names) == 1 and not ref.quantity:
-            labels = tuple(o.label for o in seen)
-            raise Refusal(_which(ref.words, labels), labels, ref.words)
         return seen
+    described = _as_description(words, pool)
+    if described:
+        return described
     anywhere = [o for o in scene.obs.objects if o.name in group]
     if anywhere:
         raise Refusal(f"I can't move the {anywhere[0].label}")
@@ -122,8 +132,21 @@ def _named(group: frozenset[str], ref: Ref, scene: Scene, pool: list[ObjectView]
     raise Refusal(f"I don't see {article(label)} {label}")
 
 
-def _which(words: str, labels: Sequence[str]) -> str:
-    head = words.split()[-1] if words else "one"
+def _as_description(words: str, pool: list[ObjectView]) -> list[ObjectView]:
+    """'red block' read as colour + kind when no object has that name."""
+    parts = words.split()
+    if len(parts) != 2:
+        return []
+    colour, noun = parts
+    cats = {c for c, nouns in CATEGORY_NOUNS.items() if noun in nouns}
+    return [o for o in pool if o.color == colour and o.category in cats]
+
+
+def _which(words: str, labels: Sequence[str], views: Sequence[ObjectView] = ()) -> str:
+    cats = {v.category for v in views}
+    head = next(iter(cats)) if len(cats) == 1 else "one"
+    if head in ("daily", "stationery"):
+        head = "one"
     listed = ", ".join(f"the {lab}" for lab in labels[:-1]) + f" or the {labels[-1]}"
     return f"which {head}: {listed}?"
 
@@ -146,8 +169,6 @@ def _filters(ref: Ref, chosen: list[ObjectView]) -> list[ObjectView]:
         tests.append(lambda o: bool(_letter(o)) and _letter(o) < ref.letter_before)
     if ref.letter_after:
         tests.append(lambda o: bool(_letter(o)) and _letter(o) > ref.letter_after)
-    if ref.location == "table":
-        tests.append(lambda o: not o.attributes.get("inside"))
     return [o for o in chosen if all(test(o) for test in tests)]
 
 
@@ -207,7 +228,7 @@ def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
         if not ref.definite or ref.quantity in ("any", "some"):
             return chosen[:1]  # 'a fruit', 'any block': one will do
         labels = tuple(o.label for o in chosen)
-        raise Refusal(_which(ref.words, labels), labels, ref.words)
+        raise Refusal(_which(ref.words, labels, chosen), labels, ref.words)
     return chosen
 
 
@@ -238,11 +259,15 @@ def resolve_dest(ref: Ref, relation: str, scene: Scene) -> list[ObjectView]:
     top (for 'on'), then anything (for 'next to')."""
     objects = list(scene.obs.objects)
     if relation in ("in", "on"):
-        holders = [o for o in objects if o.is_container or supports(o)]
-        try:
-            return resolve(ref, scene, holders)
-        except Refusal:
-            pass
+        containers = [o for o in objects if o.is_container]
+        holders = containers + [o for o in objects if supports(o) and relation == "on"
+                                and o not in containers]  # fmt: skip
+        for pool in (containers, holders):
+            try:
+                return resolve(ref, scene, pool)
+            except Refusal as exc:
+                if exc.choices:
+                    raise
         found = resolve(ref, scene, objects)  # a real object that cannot take anything
         what = found[0].label
         if relation == "in":

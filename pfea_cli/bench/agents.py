@@ -21,7 +21,7 @@ import re
 from pfea_cli.agent.brain import BrainError
 from pfea_cli.agent.rules import RulesBrain
 from pfea_cli.knowledge.catalog import catalog
-from pfea_cli.language.grammar import find_nouns
+from pfea_cli.language.tokens import find_nouns
 from pfea_cli.messages import ObjectView, Observation, Plan, Program, Step
 
 AGENTS = ("pfea", "llm-clip", "no-planner", "no-evaluator")
@@ -65,9 +65,6 @@ class BlindRulesBrain(RulesBrain):
             if first != plan.message
             else plan
         )
-
-    def _skip_done(self, plan: Plan, obs: Observation) -> Plan:
-        return plan
 
 
 class DirectConverterBrain(RulesBrain):

@@ -53,8 +53,10 @@ def is_stack_clause(toks: list[Token]) -> bool:
 def is_between_open(toks: list[Token]) -> bool:
     """'between the plate' (its 'and the box' still to come)."""
     rels = [t for t in toks if t.kind == "REL"]
-    return bool(rels) and rels[-1].value == "between" and not any(
-        t.kind == "CONJ" for t in toks[toks.index(rels[-1]) :]
+    return (
+        bool(rels)
+        and rels[-1].value == "between"
+        and not any(t.kind == "CONJ" for t in toks[toks.index(rels[-1]) :])
     )
 
 
@@ -358,7 +360,9 @@ def _destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> A
     refs = _dest_refs(dest, relation, ctx)
     moved = [r for r in refs if r.exclude]  # 'put every letter in the box except H'
     if moved:
-        objects = objects.with_(exclude=objects.exclude + tuple(x for r in moved for x in r.exclude))
+        objects = objects.with_(
+            exclude=objects.exclude + tuple(x for r in moved for x in r.exclude)
+        )
         refs = tuple(r.with_(exclude=()) for r in refs)
     if relation == "between" and len(refs) == 1 and refs[0].plural:
         spread = True

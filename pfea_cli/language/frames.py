@@ -16,6 +16,8 @@ class Ref:
     names: tuple[frozenset[str], ...] = ()
     """Each object named explicitly: the catalog names the phrase can mean ('hammer' may be
     the hammer or the claw hammer)."""
+    name_words: tuple[str, ...] = ()
+    """The words that said each name ('red block'), parallel to `names`."""
     categories: tuple[str, ...] = ()
     generic: bool = False
     """'things', 'everything', 'the yellow one'."""

@@ -193,7 +193,7 @@ KEEP_WORDS = (
     "alone", "untouched", "in place", "where it is", "where they are", "where it was",
     "where they were", "as it is", "as they are", "as is", "out of it", "out of this",
     "be", "put", "in its place", "in their place", "on its own", "unmoved", "still",
-    "exactly where it is", "exactly where they are", "on the table", "on the desk", "there",
+    "exactly where it is", "exactly where they are", "there",
     "out",
 )  # fmt: skip
 """What may follow 'leave X' / 'keep X' when X is to stay where it is."""
@@ -358,13 +358,50 @@ def lexicon() -> dict[str, Entry]:
     for phrase in CORRECTION:
         if phrase not in lex or lex[phrase].kind in ("FILLER", "AUX", "GLUE"):
             lex[phrase] = Entry("CORR", phrase)
-    add(("nothing else", "nothing more", "anything else", "no more", "and that's it",
-         "that's all", "that is all", "only that", "and nothing else", "no others"), "FILLER")
-    add(("on top of each other", "on top of one another", "one on top of the other",
-         "one on top of another", "on each other", "each other", "one another", "side by side",
-         "together", "in a row", "in a line"), "TOGETHER")
-    add(("the other way round", "the other way around", "instead", "vice versa", "as before",
-         "like before", "like you did", "for me please"), "FILLER")
+    add(
+        (
+            "nothing else",
+            "nothing more",
+            "anything else",
+            "no more",
+            "and that's it",
+            "that's all",
+            "that is all",
+            "only that",
+            "and nothing else",
+            "no others",
+        ),
+        "FILLER",
+    )
+    add(
+        (
+            "on top of each other",
+            "on top of one another",
+            "one on top of the other",
+            "one on top of another",
+            "on each other",
+            "each other",
+            "one another",
+            "side by side",
+            "together",
+            "in a row",
+            "in a line",
+        ),
+        "TOGETHER",
+    )
+    add(
+        (
+            "the other way round",
+            "the other way around",
+            "instead",
+            "vice versa",
+            "as before",
+            "like before",
+            "like you did",
+            "for me please",
+        ),
+        "FILLER",
+    )
     add(("color", "colors", "colored"), "COLORWORD")
     for kind, verbs in VERBS.items():
         for v in verbs:
@@ -407,7 +444,9 @@ def lexicon() -> dict[str, Entry]:
     for head, names in _head_nouns().items():
         current = lex.get(head)
         if current is None or current.kind in ("NAME", "CAT", "LOC", "WORD"):
-            merged = set(names) | (set(current.value) if current and current.kind == "NAME" else set())
+            merged = set(names) | (
+                set(current.value) if current and current.kind == "NAME" else set()
+            )
             lex[head] = Entry("NAME", frozenset(merged))
     for phrase, entry in list(lex.items()):
         if "-" in phrase:  # tokens.py splits hyphenated words

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from rapidfuzz.distance import Levenshtein
 
-from pfea_cli.language.grammar import vocabulary
+from pfea_cli.language.lexicon import lexicon
 from pfea_cli.messages import Observation
 
 STOP_WORDS = frozenset(
@@ -87,9 +87,12 @@ def _visible_words(obs: Observation) -> dict[str, str]:
 
 def correct(text: str, obs: Observation, max_ratio: float) -> tuple[str, list[Correction]]:
     """Replace unknown words that match exactly one visible object; return the text and notes.
-    `max_ratio`: edit distance allowed, as a share of the longer word ([agent] near_miss_max_ratio)."""
-    known = vocabulary()
-    known_words = {w for phrase in known for w in phrase.split()}
+    `max_ratio`: the edit distance allowed, as a share of the longer word
+    ([agent] near_miss_max_ratio)."""
+    known = lexicon()
+    known_words = {p for p in known if " " not in p} | {
+        w for p, e in known.items() if e.kind in ("NAME", "CAT") for w in p.split()
+    }
     visible = _visible_words(obs)
     fixes: list[Correction] = []
     out = []
@@ -107,10 +110,11 @@ def correct(text: str, obs: Observation, max_ratio: float) -> tuple[str, list[Co
             out.append(word)
             continue
         absent: dict[str, str] = {}  # catalog name -> its shortest one-word phrase
-        for phrase, (kind, value) in known.items():
-            if kind == "name" and " " not in phrase and phonetic_key(phrase) == key:
-                if value not in absent or len(phrase) < len(absent[value]):
-                    absent[value] = phrase
+        for phrase, entry in known.items():
+            if entry.kind == "NAME" and " " not in phrase and phonetic_key(phrase) == key:
+                group = ",".join(sorted(entry.value))
+                if group not in absent or len(phrase) < len(absent[group]):
+                    absent[group] = phrase
         # Sounds like exactly one known object that is not in view: use its name so the planner
         # says plainly that it is not there ('I don't see a pear'), never a visible stand-in.
         out.append(min(absent.values(), key=len) if len(absent) == 1 and not labels else token)

@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 from pfea_cli.knowledge.catalog import catalog
 from pfea_cli.language.frames import Ref
-from pfea_cli.language.lexicon import plural_forms
+from pfea_cli.language.lexicon import lexicon, plural_forms
 from pfea_cli.language.tokens import Token
 
 MASS_NOUNS = frozenset({"fruit", "stationery", "stationary", "stuff", "food", "candy",
@@ -29,6 +29,7 @@ class _Acc:
     """What the rules have read so far."""
 
     names: list[frozenset[str]] = field(default_factory=list)
+    name_words: list[str] = field(default_factory=list)
     categories: list[str] = field(default_factory=list)
     colors: list[str] = field(default_factory=list)
     tags: list[str] = field(default_factory=list)
@@ -77,6 +78,7 @@ def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
     alts = _split_or(toks)
     if len(alts) > 1:
         refs = [r for r in (parse_ref(a, pronouns) for a in alts) if r is not None]
+        refs = _share_head(refs)
         if len(refs) > 1:
             return Ref(words=_words(toks), choice=True, alternatives=tuple(refs),
                        exclude=tuple(acc.exclude))  # fmt: skip
@@ -84,6 +86,26 @@ def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
     if not _names_anything(acc):
         return None
     return _ref(acc, toks)
+
+
+def _share_head(refs: list[Ref]) -> list[Ref]:
+    """'the green or the blue bowl': an alternative said without its noun takes the last one's."""
+    last = refs[-1] if refs else None
+    if last is None or not (last.names or last.categories):
+        return refs
+    head: dict[str, object] = {"categories": last.categories}
+    if last.name_words:
+        word = last.name_words[-1].split()[-1]
+        entry = lexicon().get(word)
+        if entry is not None and entry.kind == "NAME":
+            head = {"names": (entry.value,), "name_words": (word,)}
+        elif entry is not None and entry.kind == "CAT":
+            head = {"categories": (entry.value,)}
+    out = []
+    for r in refs:
+        bare = not (r.names or r.categories or r.generic) and (r.colors or r.superlative)
+        out.append(r.with_(**head) if bare else r)
+    return out
 
 
 def _split_or(toks: list[Token]) -> list[list[Token]]:
@@ -126,6 +148,7 @@ def _ref(acc: _Acc, toks: list[Token]) -> Ref:
     return Ref(
         words=_words(toks),
         names=tuple(acc.names),
+        name_words=tuple(acc.name_words),
         categories=tuple(dict.fromkeys(acc.categories)),
         generic=acc.generic,
         colors=tuple(dict.fromkeys(acc.colors)),
@@ -241,6 +264,7 @@ def _word(t: Token, toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int
     elif kind == "NAME":
         t.used = True
         acc.names.append(value)
+        acc.name_words.append(t.text)
         acc.plural = acc.plural or t.text in plural_forms()
     elif kind == "LETTER":
         t.used = True  # a letter the catalog has no block for is said to be missing
@@ -249,6 +273,14 @@ def _word(t: Token, toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int
         t.used = True
         (acc.not_categories if negate else acc.categories).append(value)
         acc.plural = acc.plural or t.text.endswith("s") or t.text in MASS_NOUNS
+    elif (
+        kind == "GEN"
+        and t.text == "one"
+        and k + 1 < len(toks)
+        and toks[k + 1].kind in ("CAT", "NAME", "COLOR", "GEN", "SIZE", "SUP", "POS")
+    ):
+        t.used = True  # 'one block', 'one red one'
+        acc.count = 1
     elif kind == "GEN":
         t.used = True
         acc.generic = True

@@ -144,3 +144,17 @@ def _letters(tokens: list[Token]) -> None:
         ends = after is None or after.kind in _LETTER_NEIGHBOURS or after.text in ("on top",)
         if after_the or (ends and before is not None and before.kind != "VERB"):
             tokens[k] = Token("a", "LETTER", "A", k)
+
+
+def find_nouns(text: str) -> list[tuple[str, str, str]]:
+    """The object phrases of `text`, in order: ('name', catalog name, words), ('category',
+    category, words) or ('all', '', words) -- for the no-planner baseline's one-pass reading."""
+    out: list[tuple[str, str, str]] = []
+    for t in tokenize(text):
+        if t.kind == "NAME":
+            out.append(("name", sorted(t.value)[0], t.text))
+        elif t.kind == "CAT":
+            out.append(("category", t.value, t.text))
+        elif t.kind == "GEN" and t.text != "one":
+            out.append(("all", "", t.text))
+    return out

@@ -8,7 +8,8 @@ import pytest
 
 from pfea_cli.bench import report
 from pfea_cli.knowledge import catalog
-from pfea_cli.language.grammar import parse
+from pfea_cli.language.frames import Place
+from pfea_cli.language.parser import parse
 from pfea_cli.sim.scenes import TABLE_X, get_scene, layout
 from pfea_cli.sim.tasks import TaskError, find_task, real_tasks, suite_tasks
 
@@ -65,11 +66,13 @@ def test_report_has_a_real_total_with_the_paper_numbers() -> None:
     ["Everything but the stapler goes in the box", "everything except the stapler go into the box"],
 )
 def test_subject_first_go_sentences_parse(text: str) -> None:
-    (intent,) = parse(text)
-    assert intent.kind == "place" and intent.dest == "the box"
-    assert intent.objects.everything and intent.objects.exclude_names == ("stapler",)
+    (action,) = parse(text).actions
+    assert isinstance(action, Place) and action.relation == "in"
+    assert action.dest[0].named() == {"box"}
+    assert action.objects.generic and [x.named() for x in action.objects.exclude] == [{"stapler"}]
 
 
 def test_everything_on_the_table_parses() -> None:
-    (intent,) = parse("Put everything on the table in the box")
-    assert intent.objects.everything and intent.dest == "the box"
+    (action,) = parse("Put everything on the table in the box").actions
+    assert isinstance(action, Place) and action.dest[0].named() == {"box"}
+    assert action.objects.generic and action.objects.location == "table"
