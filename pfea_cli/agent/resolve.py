@@ -39,6 +39,8 @@ class Scene:
     """World xy direction towards the user."""
     taken: set[str] = field(default_factory=set)
     """Objects an earlier clause already took (for 'the rest', 'the third one')."""
+    rest_of: list[ObjectView] | None = None
+    """'some of the fruits ... and the rest ...': what 'the rest' is the rest of."""
     kept: set[str] = field(default_factory=set)
     """Objects the user said to leave alone: no 'everything' or 'the blocks' takes them."""
 
@@ -104,7 +106,8 @@ def _base(ref: Ref, scene: Scene, pool: list[ObjectView]) -> list[ObjectView]:
     if ref.categories:
         chosen += [o for o in pool if o.category in ref.categories and o not in chosen]
     if ref.rest:
-        left = [o for o in pool if o.name not in scene.taken]
+        base = scene.rest_of if scene.rest_of is not None else pool
+        left = [o for o in base if o.name not in scene.taken]
         return [o for o in left if not ref.categories or o.category in ref.categories]
     if ref.ordinal is not None and not chosen:
         return [o for o in pool if o.name not in scene.taken]

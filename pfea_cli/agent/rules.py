@@ -23,10 +23,13 @@ from pfea_cli.messages import Observation, Plan, Program, Step, Verdict
 
 class RulesBrain:
     name = "rules"
+    view: View = DEFAULT_VIEW
+    """How the user sees the table (left/right/front), from the camera's pose."""
+    skips_done: bool = True
+    """Leave out steps whose result already holds (a re-plan redoes only what failed)."""
 
     def __init__(self, view: View = DEFAULT_VIEW) -> None:
         self.view = view
-        """How the user sees the table (left/right/front), from the camera's pose."""
 
     def plan(self, instruction: str, obs: Observation, feedback: str = "") -> Plan:
         try:
@@ -47,7 +50,10 @@ class RulesBrain:
         keep: list[Step] = []
         pending = False
         for step, check in zip(draft.steps, draft.checks):
-            done = check is not None and not pending and _holds(obs, check, self.view)
+            done = (
+                self.skips_done and check is not None and not pending
+                and _holds(obs, check, self.view)
+            )  # fmt: skip
             if step.skill == "stack_on":
                 pending = pending or not done  # a layer is only done when those below are
             if not done:

@@ -95,6 +95,11 @@ def _place(p: Place, scene: Scene, draft: Draft) -> None:
     spread = p.spread or p.per_dest is not None
     ref = p.objects.with_(plural=True, count=None) if p.per_dest is not None else p.objects
     objs = [o for o in resolve(ref, scene) if o.name not in draft.moved or p.objects.names]
+    if not objs:
+        raise Refusal(f"I have already moved {p.objects.words or 'those'} in this instruction")
+    if p.objects.quantity in ("some", "half") and not p.objects.rest:
+        scene.rest_of = list(objs)  # 'some of the fruits here and the rest there'
+        objs = sorted(objs, key=_size)[: max(1, len(objs) // 2)]
     if p.relation == "between" and not spread:
         raise Refusal("I can't put things between two others yet; say 'next to' one of them")
     if p.relation in SIDE:

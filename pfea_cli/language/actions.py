@@ -274,6 +274,12 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
     while obj_toks and obj_toks[-1].text in _PARTICLES:  # 'share the fruit out between ...'
         obj_toks[-1].used = True
         obj_toks = obj_toks[:-1]
+    if verb is not None and verb.text in _TIDY:
+        ctx.verb_kind = "tidy"
+    elif verb is not None and "pick" in verb.value and "place" not in verb.value:
+        ctx.verb_kind = "pick"
+    elif verb is not None and verb.text in ("take", "get", "grab"):
+        ctx.verb_kind = "pick"
     if verb is not None and verb.text in _TIDY and _is_table(obj_toks):
         _use(obj_toks)  # 'clear the table': everything on it
         objects = Ref(words="everything", generic=True, plural=True, location="table")
@@ -346,6 +352,7 @@ def _no_dest(objects: Ref, verb: Token | None, toks: list[Token]) -> Action:
 
 
 def _destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Action:
+    """Where `objects` go: `rel` and the tokens after it."""
     relation = rel.value
     text = " ".join(t.text for t in dest)
     if relation not in DOABLE_RELATIONS and relation != "out_of":
@@ -354,6 +361,11 @@ def _destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> A
         raise Unclear(f"I can't put things {words} something; {_can_do()}", (rel.text,))
     per_dest, spread, dest = _distribution(dest, objects)
     loc = next((t for t in dest if t.kind == "LOC"), None)
+    if loc is not None and loc.text in TABLE_WORDS and ctx.verb_kind in ("tidy", "pick"):
+        _use(dest)  # 'organize the tools on the desk': where they are, not where they go
+        if ctx.verb_kind == "pick":
+            return Pick(objects.with_(location="table"), text)
+        return Place(objects.with_(location="table"), "in", (), text=text)
     if loc is not None and parse_ref(_copy(dest)) is None:
         _use(dest)
         return Place(objects, relation, (), location=loc.text, text=text)

@@ -28,6 +28,7 @@ FILLERS = (
     "if you could", "actually", "let's", "let us", "try to", "quickly", "carefully", "gently",
     "neatly", "nicely", "real quick", "yeah", "yes", "you know", "like", "basically", "then",
     "exactly", "also", "again", "first", "next", "finally", "after that", "afterwards",
+    "sequentially", "in sequence", "in turn", "one after another", "one after the other",
     "and then", "one by one", "one at a time", "for now", "too", "as well", "away",
     "do me a favour and", "do me a favor and", "be a dear and", "there", "it",
 )  # fmt: skip
@@ -170,8 +171,8 @@ POSITION_ADJ = {"left": ("left", "max"), "right": ("right", "max"), "front": ("f
 
 ORDER_WORDS = (
     "order", "alphabetical", "alphabetically", "alphabetic", "reverse", "reversed",
-    "backwards", "ascending", "descending", "increasing", "decreasing", "sequentially",
-    "in sequence", "size", "sides", "side", "corners", "corner", "vertices", "edges",
+    "backwards", "ascending", "descending", "increasing", "decreasing", "size", "based on",
+    "according to", "in order of", "depending on", "ordered by", "sorted by", "sides", "side", "corners", "corner", "vertices", "edges",
     "number of", "the number of", "fewest", "least", "most", "fewer", "more", "bottom", "top",
     "base", "sided", "first", "last", "left to right", "right to left",
 )  # fmt: skip

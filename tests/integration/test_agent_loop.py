@@ -100,7 +100,7 @@ def test_ambiguous_destination_asks_back():
 
 def test_unparseable_instruction_says_so():
     result, _, lines = run_task(get_task("p05"), instruction="sing me a song")
-    assert not result.moved and "I don't know what to do" in lines[-1]
+    assert not result.moved and "I can't sing" in lines[-1]
 
 
 class KnockingBrain(RulesBrain):
@@ -145,8 +145,7 @@ def test_attempts_are_bounded():
         def evaluate(self, plan, obs):
             return Verdict(False, "the judge is never satisfied")
 
-        def _skip_done(self, plan, obs):
-            return plan
+        skips_done = False  # re-plans repeat every step
 
     result, _, lines = run_task(get_task("u10a"), brain=NeverDone(), max_attempts=2)
     assert len(result.attempts) == 2 and not result.success
