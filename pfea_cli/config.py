@@ -370,9 +370,7 @@ def _build(cls: Any, data: dict[str, Any], where: str) -> Any:
             raise ConfigError(
                 f"unknown config key '{name}'; known keys here: {', '.join(sorted(known))}"
             )
-    kwargs = {
-        k: _coerce(v, hints[k], f"{where}.{k}" if where else k) for k, v in data.items()
-    }
+    kwargs = {k: _coerce(v, hints[k], f"{where}.{k}" if where else k) for k, v in data.items()}
     return cls(**kwargs)
 
 

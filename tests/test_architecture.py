@@ -95,7 +95,9 @@ def test_every_import_points_down() -> None:
 def test_no_circle_spans_two_rooms() -> None:
     rooms: dict[str, set[str]] = {}
     for name, deps in _graph().items():
-        rooms.setdefault(_room(name), set()).update(_room(d) for d in deps if _room(d) != _room(name))
+        rooms.setdefault(_room(name), set()).update(
+            _room(d) for d in deps if _room(d) != _room(name)
+        )
     for room in rooms:
         seen, todo = set(), list(rooms[room])
         while todo:
@@ -126,7 +128,11 @@ def test_no_private_names_cross_modules() -> None:
     found = []
     for name, path in _modules().items():
         for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("pfea_cli"):
+            if (
+                isinstance(node, ast.ImportFrom)
+                and node.module
+                and node.module.startswith("pfea_cli")
+            ):
                 for alias in node.names:
                     if alias.name.startswith("_"):
                         found.append(f"{name} imports {node.module}.{alias.name}")

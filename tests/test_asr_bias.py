@@ -146,4 +146,6 @@ def test_pure_noise_gives_no_command(tmp_path) -> None:
     status = d.run()
     assert status.utterances >= 1, "the fan should have triggered the endpointer"
     assert handler.commands == [] and d.record.questions == []
-    assert all(j.action == gate.DROP for j in d.record.judgements), [t.text for t in d.record.transcripts]
+    assert all(j.action == gate.DROP for j in d.record.judgements), [
+        t.text for t in d.record.transcripts
+    ]

@@ -49,11 +49,25 @@ def _tokenizer(d):
 
 
 def _sizes(n: int) -> tuple[dict, dict]:
-    text = dict(vocab_size=n, hidden_size=32, intermediate_size=37, num_hidden_layers=1,
-                num_attention_heads=2, max_position_embeddings=16, bos_token_id=n - 2,
-                eos_token_id=n - 1, pad_token_id=n - 1)
-    vision = dict(hidden_size=32, intermediate_size=37, num_hidden_layers=1, num_attention_heads=2,
-                  image_size=64, patch_size=16)
+    text = dict(
+        vocab_size=n,
+        hidden_size=32,
+        intermediate_size=37,
+        num_hidden_layers=1,
+        num_attention_heads=2,
+        max_position_embeddings=16,
+        bos_token_id=n - 2,
+        eos_token_id=n - 1,
+        pad_token_id=n - 1,
+    )
+    vision = dict(
+        hidden_size=32,
+        intermediate_size=37,
+        num_hidden_layers=1,
+        num_attention_heads=2,
+        image_size=64,
+        patch_size=16,
+    )
     return text, vision
 
 
@@ -63,7 +77,8 @@ def _owl(d, v2: bool):
     text, vision = _sizes(n)
     T = transformers
     cfg_cls, model_cls, image_cls, proc_cls = (
-        (T.Owlv2Config, T.Owlv2ForObjectDetection, T.Owlv2ImageProcessor, T.Owlv2Processor) if v2
+        (T.Owlv2Config, T.Owlv2ForObjectDetection, T.Owlv2ImageProcessor, T.Owlv2Processor)
+        if v2
         else (T.OwlViTConfig, T.OwlViTForObjectDetection, T.OwlViTImageProcessor, T.OwlViTProcessor)
     )
     torch.manual_seed(0)
@@ -83,11 +98,13 @@ def _clip(d):
     tok, n = _tokenizer(d)
     text, vision = _sizes(n)
     torch.manual_seed(0)
-    model = transformers.CLIPModel(transformers.CLIPConfig(text_config=text, vision_config=vision,
-                                                           projection_dim=16))
+    model = transformers.CLIPModel(
+        transformers.CLIPConfig(text_config=text, vision_config=vision, projection_dim=16)
+    )
     model.save_pretrained(d)
-    image = transformers.CLIPImageProcessor(size={"shortest_edge": 64},
-                                            crop_size={"height": 64, "width": 64})
+    image = transformers.CLIPImageProcessor(
+        size={"shortest_edge": 64}, crop_size={"height": 64, "width": 64}
+    )
     transformers.CLIPProcessor(image_processor=image, tokenizer=tok).save_pretrained(d)
     return d
 
@@ -102,8 +119,11 @@ def scene():
 def models(tmp_path_factory):
     root = tmp_path_factory.mktemp("models")
     out = {}
-    for kind, make in (("owlv2", lambda d: _owl(d, True)), ("owl-vit", lambda d: _owl(d, False)),
-                       ("clip", _clip)):
+    for kind, make in (
+        ("owlv2", lambda d: _owl(d, True)),
+        ("owl-vit", lambda d: _owl(d, False)),
+        ("clip", _clip),
+    ):
         d = make(root / kind)
         settings = dataclasses.replace(CFG.perception, engine=kind, model=str(d))
         out[kind] = (d, *load_model(kind, settings))
@@ -181,9 +201,14 @@ def test_box_to_segment_to_3d(models, scene):
     obs = det.segmenter.observe_frame(frame.rgb, frame.depth)
     seg = det.segmenter.last
     for t in truth:
-        corners = np.array([[x, y, z] for x in (t.aabb_min[0], t.aabb_max[0])
-                            for y in (t.aabb_min[1], t.aabb_max[1])
-                            for z in (t.aabb_min[2], t.aabb_max[2])])
+        corners = np.array(
+            [
+                [x, y, z]
+                for x in (t.aabb_min[0], t.aabb_max[0])
+                for y in (t.aabb_min[1], t.aabb_max[1])
+                for z in (t.aabb_min[2], t.aabb_max[2])
+            ]
+        )
         uvz = camera.project(corners)
         box = np.array([uvz[:, 0].min(), uvz[:, 1].min(), uvz[:, 0].max(), uvz[:, 1].max()])
         view = box_to_view(box, seg, obs, camera, frame.depth, t.label)

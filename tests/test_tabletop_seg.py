@@ -95,7 +95,7 @@ def _degrade(depth: np.ndarray, seed: int) -> np.ndarray:
     d[rng.random(depth.shape) < 0.05] = 0
     for _ in range(12):
         v, u = rng.integers(0, depth.shape[0] - 12), rng.integers(0, depth.shape[1] - 12)
-        d[v:v + 12, u:u + 12] = 0
+        d[v : v + 12, u : u + 12] = 0
     return d
 
 
@@ -161,8 +161,10 @@ def test_perception_bench_command():
 
     from pfea_cli.cli.main import app
 
-    res = CliRunner().invoke(app, ["perception-bench", "--engine", "tabletop-seg", "--scenes", "2",
-                                   "--seeds", "1", "--json"])
+    res = CliRunner().invoke(
+        app,
+        ["perception-bench", "--engine", "tabletop-seg", "--scenes", "2", "--seeds", "1", "--json"],
+    )
     assert res.exit_code == 0, res.output
     out = json.loads(res.output)
     assert out["frames"] == 1 and out["categories"]["block"]["recall"] == 1.0

@@ -75,5 +75,3 @@ def user_errors(*kinds: type[BaseException]) -> Iterator[None]:
 def fail(message: str, code: int = 1) -> None:
     console_err.print(f"[red]error:[/red] {escape(message)}", highlight=False)
     raise typer.Exit(code)
-
-

@@ -69,30 +69,54 @@ def _render(result, ids: list[int], seeds: int, as_json: bool, show_failures: bo
     render = result.render_seconds / max(result.frames, 1)
     if as_json:
         cats = {
-            name: {"queries": c.queries, "precision": c.precision, "recall": c.recall,
-                   "mean_error_m": None if math.isnan(c.mean_error_m) else c.mean_error_m}
+            name: {
+                "queries": c.queries,
+                "precision": c.precision,
+                "recall": c.recall,
+                "mean_error_m": None if math.isnan(c.mean_error_m) else c.mean_error_m,
+            }
             for name, c in sorted(result.categories.items())
         }
         t = result.total
-        console.print_json(json.dumps({
-            "engine": result.engine, "scenes": ids, "seeds": seeds, "frames": result.frames,
-            "seconds_per_frame": per_frame, "render_seconds_per_frame": render,
-            "categories": cats, "precision": t.precision, "recall": t.recall,
-            "mean_error_m": None if math.isnan(t.mean_error_m) else t.mean_error_m,
-            "failures": result.failures,
-        }))
+        console.print_json(
+            json.dumps(
+                {
+                    "engine": result.engine,
+                    "scenes": ids,
+                    "seeds": seeds,
+                    "frames": result.frames,
+                    "seconds_per_frame": per_frame,
+                    "render_seconds_per_frame": render,
+                    "categories": cats,
+                    "precision": t.precision,
+                    "recall": t.recall,
+                    "mean_error_m": None if math.isnan(t.mean_error_m) else t.mean_error_m,
+                    "failures": result.failures,
+                }
+            )
+        )
         return
-    table = Table(title=f"perception-bench: {result.engine}, scenes {','.join(map(str, ids))}, "
-                        f"{seeds} seed(s)")
+    table = Table(
+        title=f"perception-bench: {result.engine}, scenes {','.join(map(str, ids))}, "
+        f"{seeds} seed(s)"
+    )
     for col in ("category", "queries", "precision", "recall", "3D error mm"):
         table.add_column(col, justify="left" if col == "category" else "right")
     rows = sorted(result.categories.items())
     for name, c in [*rows, ("all", result.total)]:
-        table.add_row(name, str(c.queries), f"{c.precision:.2f}", f"{c.recall:.2f}",
-                      _mm(c.mean_error_m), end_section=name == rows[-1][0] if rows else False)
+        table.add_row(
+            name,
+            str(c.queries),
+            f"{c.precision:.2f}",
+            f"{c.recall:.2f}",
+            _mm(c.mean_error_m),
+            end_section=name == rows[-1][0] if rows else False,
+        )
     console.print(table)
-    console.print(f"{result.frames} frames, {per_frame * 1000:.0f} ms per frame in observe() "
-                  f"(of which render {render * 1000:.0f} ms)")
+    console.print(
+        f"{result.frames} frames, {per_frame * 1000:.0f} ms per frame in observe() "
+        f"(of which render {render * 1000:.0f} ms)"
+    )
     if result.failures:
         if show_failures:
             for line in result.failures:

@@ -39,6 +39,7 @@ from pfea_cli.speech.tts import Speaker, SpeechQueue
 
 log = logging.getLogger(__name__)
 
+
 class Daemon:
     """calibrate -> wait for speech -> transcribe -> handler -> speak -> listen, until shutdown."""
 
@@ -82,8 +83,9 @@ class Daemon:
             answer_timeout_s=cfg.daemon.ask_timeout_s,
             say_timeout_s=cfg.tts.timeout_s,
             hearing=self._hearing,
-            ended=lambda: self._shutdown.is_set()
-            or (self._source_done.is_set() and not self._thinking),
+            ended=lambda: (
+                self._shutdown.is_set() or (self._source_done.is_set() and not self._thinking)
+            ),
             on_question=self._on_question,
         )
         self.control = ControlServer(socket_path, self.dispatch) if socket_path else None

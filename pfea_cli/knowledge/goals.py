@@ -15,6 +15,8 @@ from pfea_cli.knowledge.geometry import is_in, is_on
 from pfea_cli.messages import ObjectView
 
 PREDICATES = ("in", "not_in", "on", "stack", "spread")
+
+
 class GoalError(ValueError):
     """A goal clause is malformed or names objects the scene does not have."""
 

@@ -35,8 +35,16 @@ POLY_STABLE = 5
 SHAPE_WORDS = {3: "triangle", 4: "square", 5: "pentagon", 6: "hexagon", 7: "heptagon", 8: "octagon"}
 
 # Hue (OpenCV 0..180) bands of the catalog's colours as the renderer and a camera see them.
-_HUES = ((7, "red"), (22, "orange"), (35, "yellow"), (80, "green"), (100, "cyan"), (125, "blue"),
-         (150, "purple"), (181, "red"))
+_HUES = (
+    (7, "red"),
+    (22, "orange"),
+    (35, "yellow"),
+    (80, "green"),
+    (100, "cyan"),
+    (125, "blue"),
+    (150, "purple"),
+    (181, "red"),
+)
 
 
 def hue_classes(rgb: np.ndarray) -> np.ndarray:
@@ -127,8 +135,10 @@ def _rect_yaw(hull: np.ndarray) -> tuple[float, tuple[float, float]]:
     box = cv2.boxPoints(cv2.minAreaRect(hull.astype(np.float32)))
     e1, e2 = box[1] - box[0], box[2] - box[1]
     major, minor = (e1, e2) if np.linalg.norm(e1) >= np.linalg.norm(e2) else (e2, e1)
-    return math.atan2(float(major[1]), float(major[0])), (float(np.linalg.norm(major)),
-                                                          float(np.linalg.norm(minor)))
+    return math.atan2(float(major[1]), float(major[0])), (
+        float(np.linalg.norm(major)),
+        float(np.linalg.norm(minor)),
+    )
 
 
 def top_shape(xy_top: np.ndarray, xy_all: np.ndarray) -> Shape:
@@ -140,8 +150,9 @@ def top_shape(xy_top: np.ndarray, xy_all: np.ndarray) -> Shape:
     yaw, extent = _rect_yaw(hull)
     m = cv2.moments(hull.astype(np.float32))
     centre = (m["m10"] / m["m00"], m["m01"] / m["m00"]) if m["m00"] > 0 else tuple(xy_top.mean(0))
-    return Shape(count_corners(hull) if flat else 0, flat, (float(centre[0]), float(centre[1])),
-                 yaw, extent)
+    return Shape(
+        count_corners(hull) if flat else 0, flat, (float(centre[0]), float(centre[1])), yaw, extent
+    )
 
 
 @dataclass
@@ -157,9 +168,17 @@ class Description:
     attributes: dict[str, Any] = field(default_factory=dict)
 
     def view(self, name: str) -> ObjectView:
-        return ObjectView(name=name, label=self.label, category=self.category, color=self.color,
-                          position=self.position, aabb_min=self.aabb_min, aabb_max=self.aabb_max,
-                          yaw=self.yaw, attributes=dict(self.attributes))
+        return ObjectView(
+            name=name,
+            label=self.label,
+            category=self.category,
+            color=self.color,
+            position=self.position,
+            aabb_min=self.aabb_min,
+            aabb_max=self.aabb_max,
+            yaw=self.yaw,
+            attributes=dict(self.attributes),
+        )
 
 
 def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description:
@@ -178,8 +197,11 @@ def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description
         category = "plate" if top_h <= PLATE_MAX_M else "box" if corners == 4 else "bowl"
         rect = cv2.minAreaRect(hull_all.astype(np.float32))
         cx, cy = float(rect[0][0]), float(rect[0][1])
-        attrs.update(container=True, shape={"plate": "plate", "box": "tray"}.get(category, "bowl"),
-                     footprint=_shrink(hull_all, (cx, cy), WALL_M))
+        attrs.update(
+            container=True,
+            shape={"plate": "plate", "box": "tray"}.get(category, "bowl"),
+            footprint=_shrink(hull_all, (cx, cy), WALL_M),
+        )
         yaw = yaw_all
         label, name_base = f"{color} {category}", f"{color}_{category}"
     else:
@@ -211,10 +233,15 @@ def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description
     bottom = plane.z_at(cx, cy) + seg.floor_m
     top = float(np.percentile(seg.pts[:, 2], 99))
     return Description(
-        color=color, category=category, label=label, name_base=name_base,
+        color=color,
+        category=category,
+        label=label,
+        name_base=name_base,
         position=(cx, cy, (bottom + top) / 2),
         aabb_min=(float(lo_xy[0]), float(lo_xy[1]), bottom),
-        aabb_max=(float(hi_xy[0]), float(hi_xy[1]), top), yaw=yaw, attributes=attrs,
+        aabb_max=(float(hi_xy[0]), float(hi_xy[1]), top),
+        yaw=yaw,
+        attributes=attrs,
     )
 
 

@@ -87,8 +87,10 @@ class Match:
             raise GroundingError(f"I can't see the {self.phrase}")
         if self.ambiguous:
             names = tuple(c.view.name for c in self.chosen)
-            where = " or ".join(f"the one at ({c.view.position[0]:.2f}, {c.view.position[1]:.2f})"
-                                for c in self.chosen)
+            where = " or ".join(
+                f"the one at ({c.view.position[0]:.2f}, {c.view.position[1]:.2f})"
+                for c in self.chosen
+            )
             raise GroundingError(f"which {self.phrase}: {where}?", names)
         return self.candidates[0].view
 
@@ -98,13 +100,17 @@ def load_model(kind: str, settings: PerceptionSettings) -> tuple[Any, Any]:
     model_cls, proc_cls, example = MODELS[kind]
     ref = settings.model.strip()
     if not ref:
-        raise ModelError(f"the {kind} engine needs weights: set [perception] model to a local "
-                         f"directory or a hub id such as {example}")
+        raise ModelError(
+            f"the {kind} engine needs weights: set [perception] model to a local "
+            f"directory or a hub id such as {example}"
+        )
     path = Path(ref).expanduser()
     looks_local = path.exists() or ref.startswith((".", "/", "~")) or ref.count("/") != 1
     if looks_local and not path.is_dir():
-        raise ModelError(f"model directory {path} not found; download {example} (or another "
-                         f"{kind} model) there, or fix [perception] model")
+        raise ModelError(
+            f"model directory {path} not found; download {example} (or another "
+            f"{kind} model) there, or fix [perception] model"
+        )
     if importlib.util.find_spec("transformers") is None:
         raise ModelError(f"the {kind} engine needs transformers: pip install transformers")
     transformers = importlib.import_module("transformers")
@@ -114,8 +120,10 @@ def load_model(kind: str, settings: PerceptionSettings) -> tuple[Any, Any]:
         model = getattr(transformers, model_cls).from_pretrained(source)
     except (OSError, ValueError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ModelError(f"could not load {kind} weights from '{ref}' ({first}); download them "
-                         "and set [perception] model to that directory") from None
+        raise ModelError(
+            f"could not load {kind} weights from '{ref}' ({first}); download them "
+            "and set [perception] model to that directory"
+        ) from None
     model.eval().to(settings.device)
     return model, processor
 
@@ -137,16 +145,24 @@ def nms(boxes: np.ndarray, scores: np.ndarray, iou: float) -> list[int]:
         y1 = np.minimum(boxes[i, 3], boxes[rest, 3])
         inter = np.clip(x1 - x0, 0, None) * np.clip(y1 - y0, 0, None)
         union = area[i] + area[rest] - inter
-        order = [int(j) for j, o in zip(rest, inter / np.maximum(union, 1e-9), strict=True)
-                 if o <= iou]
+        order = [
+            int(j) for j, o in zip(rest, inter / np.maximum(union, 1e-9), strict=True) if o <= iou
+        ]
     return keep
 
 
 class OpenVocabDetector:
     """OWLv2 / OWL-ViT / CLIP grounding over tabletop-seg's segments (the Detector protocol)."""
 
-    def __init__(self, kind: str, settings: PerceptionSettings, read: Callable[[], object],
-                 camera: CameraModel, model: Any = None, processor: Any = None) -> None:
+    def __init__(
+        self,
+        kind: str,
+        settings: PerceptionSettings,
+        read: Callable[[], object],
+        camera: CameraModel,
+        model: Any = None,
+        processor: Any = None,
+    ) -> None:
         if kind not in MODELS:
             known = ", ".join(MODELS)
             raise EngineError(f"unknown open-vocabulary engine '{kind}'; known: {known}")
@@ -180,7 +196,8 @@ class OpenVocabDetector:
         for match in self.match(self.queries, rgb, depth, obs):
             for c in match.chosen:
                 views[c.view.name] = dataclasses.replace(
-                    c.view, label=match.phrase,
+                    c.view,
+                    label=match.phrase,
                     attributes={**c.view.attributes, "query": match.phrase, "score": c.score},
                 )
         return dataclasses.replace(obs, objects=tuple(views.values()))
@@ -194,8 +211,9 @@ class OpenVocabDetector:
 
     # ------------------------------------------------------------------ matching
 
-    def match(self, phrases: Sequence[str], rgb: np.ndarray, depth: np.ndarray,
-              obs: Observation) -> list[Match]:
+    def match(
+        self, phrases: Sequence[str], rgb: np.ndarray, depth: np.ndarray, obs: Observation
+    ) -> list[Match]:
         t = time.perf_counter()
         seg = self.segmenter.last
         assert seg is not None
@@ -214,8 +232,9 @@ class OpenVocabDetector:
         from PIL import Image
 
         h, w = rgb.shape[:2]
-        inputs = self.processor(text=[phrases], images=Image.fromarray(rgb), return_tensors="pt",
-                                truncation=True)
+        inputs = self.processor(
+            text=[phrases], images=Image.fromarray(rgb), return_tensors="pt", truncation=True
+        )
         inputs = {k: v.to(self.settings.device) for k, v in inputs.items()}
         with torch.no_grad():
             out = self.model(**inputs)
@@ -224,8 +243,9 @@ class OpenVocabDetector:
         # OWLv2 pads the image to a square (bottom/right) before resizing; OWL-ViT stretches it.
         sx, sy = (max(h, w), max(h, w)) if self.name == "owlv2" else (w, h)
         cx, cy, bw, bh = cxcywh.T
-        boxes = np.stack([(cx - bw / 2) * sx, (cy - bh / 2) * sy,
-                          (cx + bw / 2) * sx, (cy + bh / 2) * sy], axis=1)
+        boxes = np.stack(
+            [(cx - bw / 2) * sx, (cy - bh / 2) * sy, (cx + bw / 2) * sx, (cy + bh / 2) * sy], axis=1
+        )
         boxes = np.clip(boxes, 0, [w, h, w, h])
         result = []
         for q in range(len(phrases)):
@@ -234,8 +254,14 @@ class OpenVocabDetector:
             result.append((boxes[keep], scores[keep, q]))
         return result
 
-    def _match_owl(self, phrases: list[str], rgb: np.ndarray, depth: np.ndarray,
-                   seg: Segmentation, obs: Observation) -> list[Match]:
+    def _match_owl(
+        self,
+        phrases: list[str],
+        rgb: np.ndarray,
+        depth: np.ndarray,
+        seg: Segmentation,
+        obs: Observation,
+    ) -> list[Match]:
         out = []
         for phrase, (boxes, scores) in zip(phrases, self.detect_boxes(phrases, rgb), strict=True):
             best: dict[str, Candidate] = {}
@@ -247,8 +273,9 @@ class OpenVocabDetector:
             out.append(Match(phrase, cands, self.settings.ambiguity_ratio))
         return out
 
-    def _match_clip(self, phrases: list[str], rgb: np.ndarray, seg: Segmentation,
-                    obs: Observation) -> list[Match]:
+    def _match_clip(
+        self, phrases: list[str], rgb: np.ndarray, seg: Segmentation, obs: Observation
+    ) -> list[Match]:
         import torch
         from PIL import Image
 
@@ -256,8 +283,9 @@ class OpenVocabDetector:
         if not views:
             return [Match(p, (), self.settings.ambiguity_ratio) for p in phrases]
         crops = [Image.fromarray(crop(rgb, sg.vs, sg.us)) for sg in seg.segments]
-        inputs = self.processor(text=phrases, images=crops, return_tensors="pt", padding=True,
-                                truncation=True)
+        inputs = self.processor(
+            text=phrases, images=crops, return_tensors="pt", padding=True, truncation=True
+        )
         inputs = {k: v.to(self.settings.device) for k, v in inputs.items()}
         with torch.no_grad():
             out = self.model(**inputs)
@@ -268,14 +296,21 @@ class OpenVocabDetector:
         result = []
         for q, phrase in enumerate(phrases):
             ok = np.nonzero(cosine[q] >= self.settings.clip_min_score)[0]
-            cands = sorted((Candidate(float(probs[q, k]), views[k]) for k in ok),
-                           key=lambda c: -c.score)
+            cands = sorted(
+                (Candidate(float(probs[q, k]), views[k]) for k in ok), key=lambda c: -c.score
+            )
             result.append(Match(phrase, tuple(cands), self.settings.ambiguity_ratio))
         return result
 
 
-def box_to_view(box: np.ndarray, seg: Segmentation, obs: Observation, camera: CameraModel,
-                depth: np.ndarray, phrase: str) -> ObjectView | None:
+def box_to_view(
+    box: np.ndarray,
+    seg: Segmentation,
+    obs: Observation,
+    camera: CameraModel,
+    depth: np.ndarray,
+    phrase: str,
+) -> ObjectView | None:
     """The object an image box shows: the segment it covers, else the above-table pixels in it
     deprojected (None when the box holds nothing standing on the table)."""
     h, w = seg.labels.shape
@@ -296,9 +331,14 @@ def box_to_view(box: np.ndarray, seg: Segmentation, obs: Observation, camera: Ca
     vs, us = vs + v0, us + u0
     geo = describe_points(camera.deproject(us, vs, depth[vs, us]))
     return ObjectView(
-        name=f"{phrase.replace(' ', '_')}_at_{(u0 + u1) // 2}_{(v0 + v1) // 2}", label=phrase,
-        category="object", color="", position=geo["position"], aabb_min=geo["aabb_min"],  # type: ignore[arg-type]
-        aabb_max=geo["aabb_max"], yaw=float(geo["yaw"]),  # type: ignore[arg-type]
+        name=f"{phrase.replace(' ', '_')}_at_{(u0 + u1) // 2}_{(v0 + v1) // 2}",
+        label=phrase,
+        category="object",
+        color="",
+        position=geo["position"],
+        aabb_min=geo["aabb_min"],  # type: ignore[arg-type]
+        aabb_max=geo["aabb_max"],
+        yaw=float(geo["yaw"]),  # type: ignore[arg-type]
         attributes={"pixels": int(len(vs)), "container": False},
     )
 
@@ -308,10 +348,11 @@ def crop(rgb: np.ndarray, vs: np.ndarray, us: np.ndarray) -> np.ndarray:
     h, w = rgb.shape[:2]
     v0, v1, u0, u1 = vs.min(), vs.max() + 1, us.min(), us.max() + 1
     mv, mu = max(4, int((v1 - v0) * CROP_MARGIN)), max(4, int((u1 - u0) * CROP_MARGIN))
-    out = rgb[max(0, v0 - mv):min(h, v1 + mv), max(0, u0 - mu):min(w, u1 + mu)]
+    out = rgb[max(0, v0 - mv) : min(h, v1 + mv), max(0, u0 - mu) : min(w, u1 + mu)]
     return np.ascontiguousarray(out)
 
 
-def make_open_vocab(kind: str, settings: PerceptionSettings, read: Callable[[], object],
-                    camera: CameraModel) -> OpenVocabDetector:
+def make_open_vocab(
+    kind: str, settings: PerceptionSettings, read: Callable[[], object], camera: CameraModel
+) -> OpenVocabDetector:
     return OpenVocabDetector(kind, settings, read, camera)

@@ -138,7 +138,7 @@ def segment_frame(
     order = np.argsort(flat, kind="stable")
     bounds = np.searchsorted(flat[order], np.arange(n + 1))
     for k in range(1, n):
-        idx = order[bounds[k]:bounds[k + 1]]
+        idx = order[bounds[k] : bounds[k + 1]]
         if len(idx) < s.min_pixels:
             continue
         vs, us = np.divmod(idx, w)
@@ -146,8 +146,11 @@ def segment_frame(
         if _is_robot(seg, s):
             continue
         for part in _split_contents(seg, s):
-            segments.extend(p for p in _split_colours(part, hues, s)
-                            if np.ptp(p.pts[:, :2], axis=0).max() >= MIN_PART_M)
+            segments.extend(
+                p
+                for p in _split_colours(part, hues, s)
+                if np.ptp(p.pts[:, :2], axis=0).max() >= MIN_PART_M
+            )
     labels = np.zeros((h, w), dtype=np.int32)
     for i, seg in enumerate(segments):
         labels[seg.vs, seg.us] = i + 1
@@ -261,8 +264,9 @@ def _split_colours(seg: Segment, hues: np.ndarray, s: PerceptionSettings) -> lis
     return out or [seg]
 
 
-def views_from(seg: Segmentation, rgb: np.ndarray,
-               previous: tuple[ObjectView, ...] = ()) -> list[ObjectView]:
+def views_from(
+    seg: Segmentation, rgb: np.ndarray, previous: tuple[ObjectView, ...] = ()
+) -> list[ObjectView]:
     """Describe every segment (in segment order) and give each a unique, groundable name.
 
     Names follow from the descriptions of everything in view, so they stay put from one frame to
@@ -274,10 +278,14 @@ def views_from(seg: Segmentation, rgb: np.ndarray,
 
 def _inherit(view: ObjectView, previous: tuple[ObjectView, ...]) -> ObjectView:
     x, y = view.position[:2]
-    same = [p for p in previous if p.color == view.color
-            and p.aabb_min[0] - TRACK_M <= x <= p.aabb_max[0] + TRACK_M
-            and p.aabb_min[1] - TRACK_M <= y <= p.aabb_max[1] + TRACK_M
-            and abs(p.aabb_max[2] - view.aabb_max[2]) < TRACK_M]
+    same = [
+        p
+        for p in previous
+        if p.color == view.color
+        and p.aabb_min[0] - TRACK_M <= x <= p.aabb_max[0] + TRACK_M
+        and p.aabb_min[1] - TRACK_M <= y <= p.aabb_max[1] + TRACK_M
+        and abs(p.aabb_max[2] - view.aabb_max[2]) < TRACK_M
+    ]
     if not same:
         return dataclasses.replace(view, name=_base_name(view))
     p = min(same, key=lambda o: math.dist(o.position[:2], view.position[:2]))
@@ -286,10 +294,17 @@ def _inherit(view: ObjectView, previous: tuple[ObjectView, ...]) -> ObjectView:
     if p.category == "block" and (view.category == "object" or hidden):
         # A block under another shows only its sides now: it is still the block it was, where
         # it was (the centroid of what is left in view is off-centre).
-        kept = {k: p.attributes[k] for k in ("sides", "corners", "shape", "aliases", "name_base")
-                if k in p.attributes}
+        kept = {
+            k: p.attributes[k]
+            for k in ("sides", "corners", "shape", "aliases", "name_base")
+            if k in p.attributes
+        }
         return dataclasses.replace(
-            view, name=_base_name(p), label=p.label, category=p.category, yaw=p.yaw,
+            view,
+            name=_base_name(p),
+            label=p.label,
+            category=p.category,
+            yaw=p.yaw,
             position=(p.position[0], p.position[1], view.position[2]),
             aabb_min=(p.aabb_min[0], p.aabb_min[1], view.aabb_min[2]),
             aabb_max=(p.aabb_max[0], p.aabb_max[1], view.aabb_max[2]),

@@ -59,9 +59,7 @@ def layout(objects: tuple[str, ...], seed: int) -> dict[str, tuple[float, float,
     desk mat) lie flat at the middle of the placement area, under the objects."""
     rng = random.Random(seed)
     all_entries = [catalog.get(n) for n in objects]
-    fixtures = {
-        e.name: ((TABLE_X[0] + TABLE_X[1]) / 2, 0.0, 0.0) for e in all_entries if e.fixture
-    }
+    fixtures = {e.name: ((TABLE_X[0] + TABLE_X[1]) / 2, 0.0, 0.0) for e in all_entries if e.fixture}
     entries = sorted(
         (e for e in all_entries if not e.fixture),
         key=lambda e: (not e.container, -max(e.footprint_m)),
