@@ -7,8 +7,8 @@ import json
 import numpy as np
 from typer.testing import CliRunner
 
-from pfea_cli.cli.main import app
 from pfea_cli.bench import asr as bench
+from pfea_cli.cli.main import app
 
 
 def test_suite_is_the_paper_instructions_and_paraphrases() -> None:

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from voice_fixtures import ScriptedHandler, instruction_wav, piper, stems, utterance, whisper
 
-from pfea_cli.daemon import control
 from pfea_cli.audio.capture import WavSource, read_wav, resample
 from pfea_cli.audio.playback import WavSink
 from pfea_cli.config import Config
+from pfea_cli.daemon import control
 from pfea_cli.daemon.loop import Daemon
 from pfea_cli.language.dialog import is_stop
 from pfea_cli.messages import AudioChunk

@@ -8,8 +8,8 @@ import pytest
 from typer.testing import CliRunner
 from voice_fixtures import ScriptedHandler, instruction_wav, stems
 
-from pfea_cli.cli import voice as cli_voice
 from pfea_cli.audio.capture import read_wav
+from pfea_cli.cli import voice as cli_voice
 from pfea_cli.cli.main import app
 
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from pfea_cli.messages import ObjectView
 from pfea_cli.knowledge.geometry import is_in, is_on
 from pfea_cli.knowledge.goals import GoalError, check, holds, select
+from pfea_cli.messages import ObjectView
 
 
 def obj(name, x, y, z0=0.0, size=0.04, category="block", color="red", **attrs) -> ObjectView:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
+from pfea_cli.knowledge.catalog import get
 from pfea_cli.messages import ObjectView, Observation
 from pfea_cli.perception.grounding import GroundingError, ground, normalise
-from pfea_cli.knowledge.catalog import get
 
 SCENE = (
     "apple", "lemon", "banana", "red_plate", "white_plate", "chips", "wrench", "cup",

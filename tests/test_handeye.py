@@ -146,9 +146,9 @@ def test_bad_calibration_files(tmp_path: Path) -> None:
 def test_eye_in_hand_through_the_jaka_driver_and_emulator() -> None:
     """The real-arm path: tilted poses via JakaArm, gripper poses read back from the controller."""
     from pfea_cli.config import ArmSettings, JakaSettings
+    from pfea_cli.emulator.jaka_emulator import JakaEmulator
     from pfea_cli.robots.arm import Pose
     from pfea_cli.robots.jaka import JakaArm
-    from pfea_cli.emulator.jaka_emulator import JakaEmulator
 
     cam_to_gripper = transform((0.0, 0.0, -90.0), (0.0, 0.06, 0.03))
     # Board face up on the table (its z axis, into the board, points down).

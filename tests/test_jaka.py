@@ -9,11 +9,11 @@ from collections.abc import Iterator
 
 import pytest
 
-from pfea_cli.config import Config, ArmSettings, JakaSettings
-from pfea_cli.robots.arm import ArmError, Pose, WorkspaceError
-from pfea_cli.robots.jaka import JakaArm
+from pfea_cli.config import ArmSettings, Config, JakaSettings
 from pfea_cli.emulator.jaka_emulated_arm import fake_cart, fake_joints
 from pfea_cli.emulator.jaka_emulator import Fault, JakaEmulator
+from pfea_cli.robots.arm import ArmError, Pose, WorkspaceError
+from pfea_cli.robots.jaka import JakaArm
 
 
 @pytest.fixture

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
+from pfea_cli.knowledge.catalog import get
 from pfea_cli.language import near_miss
 from pfea_cli.messages import ObjectView, Observation
-from pfea_cli.knowledge.catalog import get
 
 
 def view(name: str, x: float = 0.5) -> ObjectView:

@@ -6,7 +6,6 @@ import re
 
 import pytest
 
-from pfea_cli.skills.api import SKILL_API
 from pfea_cli.agent.prompts import (
     ROLES,
     PromptError,
@@ -16,6 +15,7 @@ from pfea_cli.agent.prompts import (
 )
 from pfea_cli.config import repo_root
 from pfea_cli.messages import ObjectView, Observation, Step
+from pfea_cli.skills.api import SKILL_API
 
 
 def scene() -> Observation:

@@ -18,13 +18,13 @@ from typer.testing import CliRunner
 
 from pfea_cli.cli.main import app
 from pfea_cli.config import Config, JakaSettings, load, replace
-from pfea_cli.perception.camera import Intrinsics
-from pfea_cli.perception.live_frames import LatestFrames, publish
-from pfea_cli.robots.arm import ArmError, Pose
 from pfea_cli.emulator.jaka_emulated_arm import MOVE_COMMANDS
 from pfea_cli.emulator.jaka_emulator import JakaEmulator
 from pfea_cli.emulator.jaka_sim_backend import SimBackedArm, sim_backend
 from pfea_cli.knowledge import goals
+from pfea_cli.perception.camera import Intrinsics
+from pfea_cli.perception.live_frames import LatestFrames, publish
+from pfea_cli.robots.arm import ArmError, Pose
 from pfea_cli.sim.tasks import get_task
 from pfea_cli.sim.world import World
 
@@ -186,8 +186,8 @@ def test_jaka_settings_default_to_the_real_ports() -> None:
 def test_twin_rebuilds_the_perceived_scene_and_proxies_unknown_objects() -> None:
     from dataclasses import replace as dc_replace
 
-    from pfea_cli.rigs.dry_run import twin_world
     from pfea_cli.messages import Observation
+    from pfea_cli.rigs.dry_run import twin_world
     from pfea_cli.rigs.sim_rig import make_rig
 
     with make_rig(Config(), 11, 2) as rig:
@@ -208,8 +208,8 @@ def test_twin_rebuilds_the_perceived_scene_and_proxies_unknown_objects() -> None
 def test_calibration_flow_through_the_jaka_protocol_recovers_the_camera() -> None:
     """The real-arm calibration path (JakaArm.move_tilted / tool_matrix over TCP) on the
     emulator backed by the simulator, the board held by the simulated gripper."""
-    from pfea_cli.rigs import calibrate as cal
     from pfea_cli.perception.handeye import BoardSpec
+    from pfea_cli.rigs import calibrate as cal
     from pfea_cli.robots.jaka import JakaArm
     from pfea_cli.sim.board import HeldBoard
 

@@ -6,10 +6,10 @@ from __future__ import annotations
 import pybullet as p
 import pytest
 
-from pfea_cli.language.grammar import parse
 from pfea_cli.bench import report
 from pfea_cli.config import Config
 from pfea_cli.knowledge import catalog
+from pfea_cli.language.grammar import parse
 from pfea_cli.rigs.sim_rig import make_rig, run_oracle
 from pfea_cli.sim.scenes import TABLE_X, get_scene, layout
 from pfea_cli.sim.tasks import TaskError, find_task, get_task, real_tasks, suite_tasks

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from pfea_cli.skills.api import SKILL_API
 from pfea_cli.messages import SkillResult
 from pfea_cli.skills import sandbox
+from pfea_cli.skills.api import SKILL_API
 from pfea_cli.skills.sandbox import SandboxError, parse_program, run_program, strip_fences
 
 

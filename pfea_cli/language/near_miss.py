@@ -87,7 +87,8 @@ def _visible_words(obs: Observation) -> dict[str, str]:
 
 def correct(text: str, obs: Observation, max_ratio: float) -> tuple[str, list[Correction]]:
     """Replace unknown words that match exactly one visible object; return the text and notes.
-    `max_ratio`: edit distance allowed, as a share of the longer word ([agent] near_miss_max_ratio)."""
+    `max_ratio`: edit distance allowed, as a share of the longer word
+    ([agent] near_miss_max_ratio)."""
     known = vocabulary()
     known_words = {w for phrase in known for w in phrase.split()}
     visible = _visible_words(obs)

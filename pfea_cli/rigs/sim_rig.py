@@ -57,8 +57,8 @@ def make_detector(cfg: Config, world: World) -> Detector:
         # Engines that see only the rendered RGB-D, as they would a real camera's frames.
         return engines.build(engine, cfg, world.render, world.camera)
     raise PerceptionError(
-        f"unknown perception engine '{engine}'; known: sim-mask, {', '.join(engines.FRAME_ENGINES)} "
-        "(set [perception] engine)"
+        f"unknown perception engine '{engine}'; known: sim-mask, "
+        f"{', '.join(engines.FRAME_ENGINES)} (set [perception] engine)"
     )
 
 
