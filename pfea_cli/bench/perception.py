@@ -10,6 +10,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 from pfea_cli.config import Config
 from pfea_cli.messages import ObjectView
@@ -41,6 +42,15 @@ class CategoryScore:
     def mean_error_m(self) -> float:
         return sum(self.errors_m) / len(self.errors_m) if self.errors_m else float("nan")
 
+    def to_json(self) -> dict[str, Any]:
+        error = self.mean_error_m
+        return {
+            "queries": self.queries,
+            "precision": self.precision,
+            "recall": self.recall,
+            "mean_error_m": None if math.isnan(error) else error,
+        }
+
 
 @dataclass
 class BenchResult:
@@ -62,6 +72,31 @@ class BenchResult:
             t.correct += c.correct
             t.errors_m += c.errors_m
         return t
+
+    @property
+    def seconds_per_frame(self) -> float:
+        return self.seconds / max(self.frames, 1)
+
+    @property
+    def render_seconds_per_frame(self) -> float:
+        return self.render_seconds / max(self.frames, 1)
+
+    def to_json(self, scenes: list[int], seeds: int) -> dict[str, Any]:
+        """What `pfea perception-bench --json` prints."""
+        total = self.total.to_json()
+        return {
+            "engine": self.engine,
+            "scenes": scenes,
+            "seeds": seeds,
+            "frames": self.frames,
+            "seconds_per_frame": self.seconds_per_frame,
+            "render_seconds_per_frame": self.render_seconds_per_frame,
+            "categories": {name: c.to_json() for name, c in sorted(self.categories.items())},
+            "precision": total["precision"],
+            "recall": total["recall"],
+            "mean_error_m": total["mean_error_m"],
+            "failures": self.failures,
+        }
 
 
 def _truth_point(view: ObjectView) -> tuple[float, float, float]:

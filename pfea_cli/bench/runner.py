@@ -9,9 +9,10 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
+from pfea_cli.bench.agents import AGENTS
 from pfea_cli.bench.episode import run_episode
 from pfea_cli.config import Config
-from pfea_cli.sim.tasks import Task
+from pfea_cli.sim.tasks import Task, load_tasks, suite_tasks
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,25 @@ def _work(args: tuple[Config, Job]) -> dict[str, Any]:
             "prompted": job.task.prompted,
             "seed": -1,
         }
+
+
+def choose_tasks(suite: str, tasks_file: str | None = None, only: str | None = None) -> list[Task]:
+    """The tasks of `tasks_file`, else of the named suite (an unknown one is a TaskError that
+    names the known ones); `only`: comma-separated ids to keep."""
+    chosen = list(load_tasks(tasks_file) if tasks_file else suite_tasks(suite))
+    if only:
+        keep = {s.strip() for s in only.split(",")}
+        chosen = [t for t in chosen if t.id in keep]
+    return chosen
+
+
+def parse_agents(text: str) -> list[str]:
+    """Comma-separated agent names; an unknown one is a ValueError that lists the known ones."""
+    names = [a.strip() for a in text.split(",") if a.strip()]
+    bad = [a for a in names if a not in AGENTS]
+    if bad:
+        raise ValueError(f"unknown agent(s) {', '.join(bad)}; choose from {', '.join(AGENTS)}")
+    return names
 
 
 def jobs_for(

@@ -4,132 +4,185 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Callable
+from typing import Annotated, Any
 
 import typer
 from rich.markup import escape
 
+from pfea_cli import config as config_mod
 from pfea_cli.cli import common as cli_common
-from pfea_cli.cli.common import UserError, console
+from pfea_cli.cli.common import GuiFlag, SeedOption, UserError, console, default
 from pfea_cli.sim.banner import quiet_stdout
 
-
-def register(app: typer.Typer) -> None:
-    @app.command()
-    def run(
-        instruction: str = typer.Argument(
-            ..., help='what to do, e.g. "Place all the fruits into the red plate"'
-        ),
-        scene: int = typer.Option(5, "--scene", help="scene id (see `pfea scenes`)"),
-        seed: int = typer.Option(0, "--seed", help="layout seed"),
-        brain: str = typer.Option("", "--brain", help="rules | openai (default: [agent] brain)"),
-        task: str = typer.Option(
-            "", "--task", help="paper task id whose goal decides success (see `pfea tasks`)"
-        ),
-        perception: str = typer.Option(
-            "", "--perception", help="detector engine (default: [perception] engine)"
-        ),
-        gui: bool = typer.Option(False, "--gui", help="open the PyBullet window"),
-        as_json: bool = typer.Option(False, "--json", help="print one JSON object instead of text"),
-        yes: bool = typer.Option(False, "--yes", help="accept the first reading; do not ask"),
-        arm: str = typer.Option("", "--arm", help="sim | jaka (default: [arm] kind)"),
-        host: str = typer.Option("", "--host", help="JAKA controller IP (default: [jaka] host)"),
-        port: int = typer.Option(0, "--port", help="JAKA command port (default: [jaka])"),
-        frames: str = typer.Option(
-            "", "--frames", help="real arm: read the camera's latest frames from DIR"
-        ),
-        calibration: str = typer.Option(
-            "", "--calibration", help="real arm: extrinsics JSON (default: [camera])"
-        ),
-        dry_run: bool = typer.Option(
-            False,
-            "--dry-run",
-            help="real arm: rehearse in the simulator first (always on with [arm] require_dry_run)",
-        ),
-    ) -> None:
-        """Carry out INSTRUCTION in a simulated scene; exit 0 when the goal holds, 1 when not."""
-        from pfea_cli import config as config_mod
-
-        with quiet_stdout():
-            from pfea_cli.rigs.open import OpenError, open_session, rehearses
-            from pfea_cli.sim.tasks import TaskError, get_task
-
-        cfg = cli_common.load_config()
-        if perception:
-            cfg = config_mod.replace(cfg, "perception", engine=perception)
-        try:
-            the_task = get_task(task) if task else None
-        except TaskError as exc:
-            raise UserError(str(exc), usage=True) from None
-        if the_task is not None:
-            scene = the_task.scene
-
-        def report(line: str) -> None:
-            if not as_json:
-                console.print(f"[cyan]pfea[/cyan] {escape(line)}", highlight=False)
-
-        arm = arm or cfg.arm.kind
-        cfg = config_mod.replace(cfg, "arm", kind=arm)
-        if arm == "jaka":
-            cfg = config_mod.replace(
-                cfg, "jaka", host=host or cfg.jaka.host, command_port=port or cfg.jaka.command_port
-            )
-            if calibration:
-                cfg = config_mod.replace(cfg, "camera", extrinsics_file=calibration)
-        elif arm != "sim":
-            raise UserError(f"unknown arm '{arm}'; use --arm sim or jaka", True)
-        rehearse = rehearses(cfg, dry_run)
-        try:
-            session = open_session(
-                cfg,
-                scene,
-                seed,
-                task=the_task,
-                brain=brain or None,
-                frames=frames or None,
-                gui=gui,
-                dry_run=dry_run,
-                report=report,
-            )
-        except OpenError as exc:
-            raise UserError(str(exc), usage=arm == "sim") from None
-        with session:
-            if not as_json:
-                where = f"scene {scene} (seed {seed})"
-                if arm == "jaka":
-                    where = f"JAKA at {cfg.jaka.host}:{cfg.jaka.command_port}" + (
-                        ", dry run first" if rehearse else ""
-                    )
-                console.print(
-                    f"[bold]{where}[/bold], brain [bold]{session.brain.name}[/bold]: {instruction}",
-                    highlight=False,
-                )
-            result = session.run(instruction, ask=_asker(yes, as_json))
-            problems = session.true_goal_problems(instruction)
-        truth_ok = problems is None or not problems
-        ok = result.success and truth_ok
-        if as_json:
-            out = result.to_json()
-            out["scene"], out["seed"] = scene, seed
-            out["true_goal"] = (
-                None if problems is None else {"holds": not problems, "problems": problems}
-            )
-            out["exit_success"] = ok
-            typer.echo(json.dumps(out))
-        else:
-            if problems:
-                console.print(
-                    f"[yellow]simulator truth disagrees:[/yellow] {'; '.join(problems)}",
-                    highlight=False,
-                )
-            status = "[green]success[/green]" if ok else "[red]not done[/red]"
-            ms = ", ".join(f"{k} {v / 1000:.1f}s" for k, v in result.timings_ms.items())
-            console.print(
-                f"{status} after {len(result.attempts)} attempt(s) ({ms})", highlight=False
-            )
-        raise typer.Exit(0 if ok else 1)
+Text = str | None
+Instruction = Annotated[
+    str, typer.Argument(help='what to do, e.g. "Place all the fruits into the red plate"')
+]
+Scene = Annotated[int, typer.Option("--scene", help="scene id (see `pfea scenes`)")]
+Brain = Annotated[
+    Text, typer.Option("--brain", help=f"rules | openai ({default('agent', 'brain')})")
+]
+Task = Annotated[
+    Text, typer.Option("--task", help="paper task id whose goal decides success (see `pfea tasks`)")
+]
+Perception = Annotated[
+    Text,
+    typer.Option("--perception", help=f"detector engine ({default('perception', 'engine')})"),
+]
+Json = Annotated[bool, typer.Option("--json", help="print one JSON object instead of text")]
+Yes = Annotated[bool, typer.Option("--yes", help="accept the first reading; do not ask")]
+Arm = Annotated[Text, typer.Option("--arm", help=f"sim | jaka ({default('arm', 'kind')})")]
+Host = Annotated[
+    Text, typer.Option("--host", help=f"JAKA controller IP ({default('jaka', 'host')})")
+]
+Port = Annotated[
+    int | None,
+    typer.Option("--port", help=f"JAKA command port ({default('jaka', 'command_port')})"),
+]
+Frames = Annotated[
+    Text, typer.Option("--frames", help="real arm: read the camera's latest frames from DIR")
+]
+Calibration = Annotated[
+    Text,
+    typer.Option(
+        "--calibration",
+        help=f"real arm: extrinsics JSON ({default('camera', 'extrinsics_file')})",
+    ),
+]
+DryRun = Annotated[
+    bool,
+    typer.Option(
+        "--dry-run",
+        help="real arm: rehearse in the simulator first (always on with "
+        f"[arm] require_dry_run; {default('arm', 'require_dry_run')})",
+    ),
+]
 
 
-def _asker(yes: bool, as_json: bool):
+def run(
+    instruction: Instruction,
+    scene: Scene = 5,
+    seed: SeedOption = 0,
+    brain: Brain = None,
+    task: Task = None,
+    perception: Perception = None,
+    gui: GuiFlag = False,
+    as_json: Json = False,
+    yes: Yes = False,
+    arm: Arm = None,
+    host: Host = None,
+    port: Port = None,
+    frames: Frames = None,
+    calibration: Calibration = None,
+    dry_run: DryRun = False,
+) -> None:
+    """Carry out INSTRUCTION in a simulated scene; exit 0 when the goal holds, 1 when not."""
+    with quiet_stdout():
+        from pfea_cli.rigs.open import OpenError, open_session, rehearses
+        from pfea_cli.sim.tasks import TaskError, get_task
+
+    cfg = cli_common.load_config()
+    try:
+        the_task = get_task(task) if task else None
+    except TaskError as exc:
+        raise UserError(str(exc), usage=True) from None
+    if the_task is not None:
+        scene = the_task.scene
+    cfg = _run_config(cfg, perception, arm, host, port, calibration)
+    rehearse = rehearses(cfg, dry_run)
+    try:
+        session = open_session(
+            cfg,
+            scene,
+            seed,
+            task=the_task,
+            brain=brain or None,
+            frames=frames or None,
+            gui=gui,
+            dry_run=dry_run,
+            report=_reporter(as_json),
+        )
+    except OpenError as exc:
+        raise UserError(str(exc), usage=cfg.arm.kind == "sim") from None
+    with session:
+        if not as_json:
+            _print_header(_where(cfg, scene, seed, rehearse), session.brain.name, instruction)
+        result = session.run(instruction, ask=_asker(yes, as_json))
+        problems = session.true_goal_problems(instruction)
+    ok = result.success and not problems
+    if as_json:
+        _print_json(result, scene, seed, problems, ok)
+    else:
+        _print_text(result, problems, ok)
+    raise typer.Exit(0 if ok else 1)
+
+
+def _run_config(
+    cfg: config_mod.Config,
+    perception: str | None,
+    arm: str | None,
+    host: str | None,
+    port: int | None,
+    calibration: str | None,
+) -> config_mod.Config:
+    """The config with `pfea run`'s flags applied; an unknown arm is a usage error."""
+    if perception:
+        cfg = config_mod.replace(cfg, "perception", engine=perception)
+    kind = arm or cfg.arm.kind
+    cfg = config_mod.replace(cfg, "arm", kind=kind)
+    if kind == "jaka":
+        cfg = config_mod.replace(
+            cfg, "jaka", host=host or cfg.jaka.host, command_port=port or cfg.jaka.command_port
+        )
+        if calibration:
+            cfg = config_mod.replace(cfg, "camera", extrinsics_file=calibration)
+    elif kind != "sim":
+        raise UserError(f"unknown arm '{kind}'; use --arm sim or jaka", True)
+    return cfg
+
+
+def _where(cfg: config_mod.Config, scene: int, seed: int, rehearse: bool) -> str:
+    if cfg.arm.kind != "jaka":
+        return f"scene {scene} (seed {seed})"
+    first = ", dry run first" if rehearse else ""
+    return f"JAKA at {cfg.jaka.host}:{cfg.jaka.command_port}{first}"
+
+
+def _print_header(where: str, brain: str, instruction: str) -> None:
+    console.print(
+        f"[bold]{where}[/bold], brain [bold]{brain}[/bold]: {escape(instruction)}", highlight=False
+    )
+
+
+def _reporter(as_json: bool) -> Callable[[str], None]:
+    def report(line: str) -> None:
+        if not as_json:
+            console.print(f"[cyan]pfea[/cyan] {escape(line)}", highlight=False)
+
+    return report
+
+
+def _print_json(result: Any, scene: int, seed: int, problems: list[str] | None, ok: bool) -> None:
+    out = result.to_json()
+    out["scene"], out["seed"] = scene, seed
+    out["true_goal"] = None if problems is None else {"holds": not problems, "problems": problems}
+    out["exit_success"] = ok
+    typer.echo(json.dumps(out))
+
+
+def _print_text(result: Any, problems: list[str] | None, ok: bool) -> None:
+    if problems:
+        console.print(
+            f"[yellow]simulator truth disagrees:[/yellow] {escape('; '.join(problems))}",
+            highlight=False,
+        )
+    status = "[green]success[/green]" if ok else "[red]not done[/red]"
+    ms = ", ".join(f"{k} {v / 1000:.1f}s" for k, v in result.timings_ms.items())
+    console.print(f"{status} after {len(result.attempts)} attempt(s) ({ms})", highlight=False)
+
+
+def _asker(yes: bool, as_json: bool) -> Callable[[str], str | None] | None:
     """How `pfea run` answers pfea's questions: --yes, the terminal, or nobody (cancel)."""
     if yes:
 

@@ -1,4 +1,5 @@
-"""What every cli_*.py shares: the one rich Console, the global flags, and error rendering."""
+"""What every cli/*.py shares: the one rich Console, the global flags, error rendering, and the
+built-in defaults quoted in help texts."""
 
 from __future__ import annotations
 
@@ -6,13 +7,14 @@ import functools
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import TypeVar
+from typing import Annotated, NoReturn, TypeVar
 
 import typer
 from rich.console import Console
 from rich.markup import escape
 
 from pfea_cli import config as config_mod
+from pfea_cli.config_toml import toml_value
 
 console = Console()
 console_err = Console(stderr=True, soft_wrap=True)  # errors stay one line
@@ -72,6 +74,18 @@ def user_errors(*kinds: type[BaseException]) -> Iterator[None]:
         raise typer.Exit(1) from None
 
 
-def fail(message: str, code: int = 1) -> None:
+def fail(message: str, code: int = 1) -> NoReturn:
     console_err.print(f"[red]error:[/red] {escape(message)}", highlight=False)
     raise typer.Exit(code)
+
+
+def default(section: str, key: str) -> str:
+    """'default: [section] key = value' with the built-in value, for an option whose default comes
+    from the config (its own default is None, so `--help` shows this instead of a sentinel)."""
+    value = getattr(getattr(config_mod.Config(), section), key)
+    return f"default: [{section}] {key} = {toml_value(value)}"
+
+
+JsonFlag = Annotated[bool, typer.Option("--json", help="print JSON")]
+SeedOption = Annotated[int, typer.Option("--seed", help="layout seed")]
+GuiFlag = Annotated[bool, typer.Option("--gui", help="open the PyBullet window")]

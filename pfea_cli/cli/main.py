@@ -1,30 +1,61 @@
-"""The `pfea` command: thin typer front end. Commands live in cli_*.py modules, one per area, each
-with `register(app)`; they parse flags, load config, call one library function and render it."""
+"""The `pfea` command: a thin typer front end. Each command is one function in a module of cli/,
+one module per area; COMMANDS below is the one list that registers them all. A command parses
+flags, loads the config, calls one library function and renders what it returns."""
 
 from __future__ import annotations
 
 import logging
 import sys
+from collections.abc import Callable
+from typing import Annotated, Any
 
 import typer
 from rich.markup import escape
 
+from pfea_cli.cli import agent, asr_bench, bench, calibrate, jaka, perception, sim, sim_bench, voice
 from pfea_cli.cli import common as cli_common
+from pfea_cli.cli import config as config_cli
 
 app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     help="pfea: talk to a robot arm. Voice-first PFEA agent (planner, converter, evaluator).",
     pretty_exceptions_enable=False,
+    # Help texts name config keys as TOML does ("[agent] brain"): plain text, never Rich markup.
+    rich_markup_mode=None,
 )
+
+COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (
+    ("scenes", sim.scenes),
+    ("tasks", sim.tasks),
+    ("sim-bench", sim_bench.sim_bench),
+    ("oracle", sim.oracle),
+    ("config", config_cli.config_cmd),
+    ("run", agent.run),
+    ("asr-bench", asr_bench.asr_bench),
+    ("say", voice.say),
+    ("devices", voice.devices),
+    ("listen", voice.listen),
+    ("replay", voice.replay),
+    ("status", voice.status),
+    ("send", voice.send),
+    ("stop", voice.stop),
+    ("shutdown", voice.shutdown),
+    ("jaka-emulator", jaka.jaka_emulator),
+    ("bench", bench.bench),
+    ("perception-bench", perception.perception_bench),
+    ("calibrate", calibrate.calibrate),
+)
+"""Every `pfea` command: its name and the function that runs it, in `pfea --help` order."""
 
 
 @app.callback()
 def _root(
-    config: str = typer.Option(
-        "", "--config", help="config TOML (default: $PFEA_CONFIG or built-in)"
-    ),
-    debug: bool = typer.Option(False, "--debug", help="show tracebacks and debug logs"),
+    config: Annotated[
+        str | None,
+        typer.Option("--config", help="config TOML (default: $PFEA_CONFIG, else the built-in)"),
+    ] = None,
+    debug: Annotated[bool, typer.Option("--debug", help="show tracebacks and debug logs")] = False,
 ) -> None:
     cli_common.STATE.config_path = config or None
     cli_common.STATE.debug = debug
@@ -34,31 +65,9 @@ def _root(
     )
 
 
-def _register_all() -> None:
-    import importlib
-
-    for name in (
-        "sim",
-        "agent",
-        "voice",
-        "jaka",
-        "bench",
-        "perception",
-        "calibrate",
-    ):
-        try:
-            module = importlib.import_module(f"pfea_cli.cli.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name == f"pfea_cli.cli.{name}":
-                continue  # that area is not built yet
-            raise
-        module.register(app)
-    for command in app.registered_commands:
-        if command.callback is not None:
-            command.callback = cli_common.guard(command.callback)
-
-
-_register_all()
+for _name, _command in COMMANDS:
+    # guard: a UserError becomes one red line and exit 1 (2 for usage errors) on every command.
+    app.command(_name)(cli_common.guard(_command))
 
 
 def main() -> None:

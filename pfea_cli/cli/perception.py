@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.markup import escape
@@ -11,6 +12,10 @@ from rich.table import Table
 
 from pfea_cli import config as config_mod
 from pfea_cli.cli import common as cli_common
+from pfea_cli.cli.common import default
+
+if TYPE_CHECKING:
+    from pfea_cli.bench.perception import BenchResult
 
 console = cli_common.console
 
@@ -31,75 +36,48 @@ def _mm(metres: float) -> str:
     return "-" if math.isnan(metres) else f"{metres * 1000:.1f}"
 
 
-def register(app: typer.Typer) -> None:
-    @app.command("perception-bench")
-    def perception_bench(
-        engine: str = typer.Option(
-            "", "--engine", help="perception engine (default: [perception] engine)"
-        ),
-        scenes: str = typer.Option("2,3,10", "--scenes", help="comma-separated scene ids"),
-        seeds: int = typer.Option(3, "--seeds", help="layouts (seeds 0..N-1) per scene"),
-        as_json: bool = typer.Option(False, "--json", help="print the result as JSON"),
-        show_failures: bool = typer.Option(False, "--failures", help="list every wrong answer"),
-    ) -> None:
-        """Render scenes, run the engine, and ground each object's name: precision/recall per
-        category, 3D error against the simulator's truth, time per frame."""
-        from pfea_cli.bench.perception import bench
-        from pfea_cli.perception.engines import EngineError
-        from pfea_cli.rigs.sim_rig import PerceptionError
-        from pfea_cli.sim.scenes import SceneError
-
-        def run() -> None:
-            cfg = cli_common.load_config()
-            if engine:
-                cfg = config_mod.replace(cfg, "perception", engine=engine)
-            if seeds < 1:
-                raise cli_common.UserError("--seeds must be at least 1", usage=True)
-            ids = _scenes(scenes)
-            errors = (EngineError, PerceptionError, SceneError, FileNotFoundError)
-            with cli_common.user_errors(*errors):
-                result = bench(cfg, ids, seeds)
-            _render(result, ids, seeds, as_json, show_failures)
-
-        run()
+Engine = Annotated[
+    str | None,
+    typer.Option("--engine", help=f"perception engine ({default('perception', 'engine')})"),
+]
+Scenes = Annotated[str, typer.Option("--scenes", help="comma-separated scene ids")]
+Seeds = Annotated[int, typer.Option("--seeds", help="layouts (seeds 0..N-1) per scene")]
+Json = Annotated[bool, typer.Option("--json", help="print the result as JSON")]
+Failures = Annotated[bool, typer.Option("--failures", help="list every wrong answer")]
 
 
-def _render(result, ids: list[int], seeds: int, as_json: bool, show_failures: bool) -> None:
-    per_frame = result.seconds / max(result.frames, 1)
-    render = result.render_seconds / max(result.frames, 1)
+def perception_bench(
+    engine: Engine = None,
+    scenes: Scenes = "2,3,10",
+    seeds: Seeds = 3,
+    as_json: Json = False,
+    show_failures: Failures = False,
+) -> None:
+    """Render scenes, run the engine, and ground each object's name: precision/recall per
+    category, 3D error against the simulator's truth, time per frame."""
+    from pfea_cli.bench.perception import bench
+    from pfea_cli.perception.engines import EngineError
+    from pfea_cli.rigs.sim_rig import PerceptionError
+    from pfea_cli.sim.scenes import SceneError
+
+    cfg = cli_common.load_config()
+    if engine:
+        cfg = config_mod.replace(cfg, "perception", engine=engine)
+    if seeds < 1:
+        raise cli_common.UserError("--seeds must be at least 1", usage=True)
+    ids = _scenes(scenes)
+    errors = (EngineError, PerceptionError, SceneError, FileNotFoundError)
+    with cli_common.user_errors(*errors):
+        result = bench(cfg, ids, seeds)
     if as_json:
-        cats = {
-            name: {
-                "queries": c.queries,
-                "precision": c.precision,
-                "recall": c.recall,
-                "mean_error_m": None if math.isnan(c.mean_error_m) else c.mean_error_m,
-            }
-            for name, c in sorted(result.categories.items())
-        }
-        t = result.total
-        console.print_json(
-            json.dumps(
-                {
-                    "engine": result.engine,
-                    "scenes": ids,
-                    "seeds": seeds,
-                    "frames": result.frames,
-                    "seconds_per_frame": per_frame,
-                    "render_seconds_per_frame": render,
-                    "categories": cats,
-                    "precision": t.precision,
-                    "recall": t.recall,
-                    "mean_error_m": None if math.isnan(t.mean_error_m) else t.mean_error_m,
-                    "failures": result.failures,
-                }
-            )
-        )
-        return
-    table = Table(
-        title=f"perception-bench: {result.engine}, scenes {','.join(map(str, ids))}, "
-        f"{seeds} seed(s)"
-    )
+        console.print_json(json.dumps(result.to_json(ids, seeds)))
+    else:
+        _render(result, ids, seeds, show_failures)
+
+
+def _render(result: BenchResult, ids: list[int], seeds: int, show_failures: bool) -> None:
+    scene_ids = ",".join(map(str, ids))
+    table = Table(title=f"perception-bench: {result.engine}, scenes {scene_ids}, {seeds} seed(s)")
     for col in ("category", "queries", "precision", "recall", "3D error mm"):
         table.add_column(col, justify="left" if col == "category" else "right")
     rows = sorted(result.categories.items())
@@ -114,8 +92,8 @@ def _render(result, ids: list[int], seeds: int, as_json: bool, show_failures: bo
         )
     console.print(table)
     console.print(
-        f"{result.frames} frames, {per_frame * 1000:.0f} ms per frame in observe() "
-        f"(of which render {render * 1000:.0f} ms)"
+        f"{result.frames} frames, {result.seconds_per_frame * 1000:.0f} ms per frame in observe() "
+        f"(of which render {result.render_seconds_per_frame * 1000:.0f} ms)"
     )
     if result.failures:
         if show_failures:
