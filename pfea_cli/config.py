@@ -1,8 +1,8 @@
 """config.toml -> frozen dataclasses. The defaults live here and only here.
 
-`config.toml` at the repository root documents every setting with these same defaults (a test
-keeps the two equal). A user file (`--config FILE` or `PFEA_CONFIG`) overrides any subset; an
-unknown section or key is an error that names it.
+`config.toml` at the repository root (shipped in the wheel too) documents every setting with these
+same defaults (a test keeps the two equal). A user file (`--config FILE` or `PFEA_CONFIG`)
+overrides any subset; an unknown section or key is an error that names it.
 """
 
 from __future__ import annotations
@@ -174,6 +174,9 @@ class AgentSettings:
     near_miss_max_ratio: float = 0.34
     """An unknown word within this edit distance (as a share of its length) of exactly one visible
     object's name, or sounding like it, is read as that object; 0 turns near-miss hearing off."""
+    prompts_dir: str = ""
+    """Directory with your own prompt templates (planner.md, converter.md, evaluator.md and
+    examples/); empty: the prompts pfea ships."""
 
 
 @dataclass(frozen=True)
@@ -282,7 +285,7 @@ class TtsSettings:
     voice: str = "joe"
     """Name of a voices/*.toml file."""
     voices_dir: str = ""
-    """Directory with voice files; empty: the repository's voices/."""
+    """Directory with your own voices/*.toml files; empty: the voices pfea ships."""
     speak_steps: bool = True
     """Speak each step's result as the agent reports it (the final summary is always spoken)."""
     fallback_voice: str = "espeak"
@@ -372,10 +375,6 @@ def _build(cls: Any, data: dict[str, Any], where: str) -> Any:
             )
     kwargs = {k: _coerce(v, hints[k], f"{where}.{k}" if where else k) for k, v in data.items()}
     return cls(**kwargs)
-
-
-def repo_root() -> Path:
-    return Path(__file__).resolve().parent.parent
 
 
 def load(path: str | os.PathLike[str] | None = None) -> Config:

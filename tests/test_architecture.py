@@ -11,7 +11,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "pfea_cli"
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("messages",),
     ("knowledge",),
-    ("config", "config_toml"),
+    ("config", "config_toml", "resources"),
     ("language",),
     ("audio",),
     ("speech",),

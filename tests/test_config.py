@@ -13,8 +13,9 @@ from pfea_cli import config as config_mod
 from pfea_cli.cli.main import app
 from pfea_cli.config import Config, ConfigError
 from pfea_cli.config_toml import config_toml, field_docs
+from pfea_cli.resources import data_path
 
-CONFIG_TOML = config_mod.repo_root() / "config.toml"
+CONFIG_TOML = data_path("config.toml")
 REGENERATE = "regenerate it: pfea config --dump --comments --defaults > config.toml"
 
 

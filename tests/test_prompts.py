@@ -13,8 +13,8 @@ from pfea_cli.agent.prompts import (
     describe_observation,
     render,
 )
-from pfea_cli.config import repo_root
 from pfea_cli.messages import ObjectView, Observation, Step
+from pfea_cli.resources import data_path
 from pfea_cli.skills.api import SKILL_API
 
 
@@ -149,7 +149,7 @@ def test_shipped_examples_are_valid_json_replies():
     from pfea_cli.skills.sandbox import parse_program
 
     for role in ROLES:
-        text = (repo_root() / "prompts" / "examples" / f"{role}.md").read_text()
+        text = (data_path("prompts") / "examples" / f"{role}.md").read_text()
         replies = [line for line in text.splitlines() if line.startswith("{")]
         assert replies, role
         for line in replies:

@@ -162,7 +162,7 @@ class OpenAIBrain:
     ) -> None:
         self.cfg = cfg
         self.chat = chat
-        self.prompts = prompts or Prompts(prompted=cfg.agent.prompted)
+        self.prompts = prompts or Prompts(cfg.agent.prompted, cfg.agent.prompts_dir or None)
         self.vision = cfg.llm.vision
         self.json_mode = json_mode
         """Ask the server for JSON-only replies; off by default, not every server accepts it."""

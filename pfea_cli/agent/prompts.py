@@ -17,8 +17,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from pfea_cli.config import repo_root
 from pfea_cli.messages import ObjectView, Observation, Step
+from pfea_cli.resources import data_path
 from pfea_cli.skills.api import SKILL_API
 
 log = logging.getLogger(__name__)
@@ -129,7 +129,7 @@ class Prompts:
 
     def __init__(self, prompted: bool = True, prompts_dir: str | Path | None = None) -> None:
         self.prompted = prompted
-        self.dir = Path(prompts_dir) if prompts_dir else repo_root() / "prompts"
+        self.dir = Path(prompts_dir).expanduser() if prompts_dir else data_path("prompts")
         self._templates = {role: self._read(self.dir / f"{role}.md") for role in ROLES}
         self._examples = {
             role: self._read(self.dir / "examples" / f"{role}.md") if prompted else ""
@@ -142,8 +142,8 @@ class Prompts:
             return path.read_text(encoding="utf-8")
         except OSError as exc:
             raise PromptError(
-                f"prompt file {path} is unreadable ({exc.strerror}); restore it from the "
-                f"repository's prompts/ directory"
+                f"prompt file {path} is unreadable ({exc.strerror}); restore it from pfea's "
+                f"prompts/ ({data_path('prompts')}) or set [agent] prompts_dir"
             ) from None
 
     def examples(self, role: str) -> str:

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
-from pfea_cli.config import TtsSettings, repo_root
+from pfea_cli.config import TtsSettings
 from pfea_cli.messages import AudioChunk
+from pfea_cli.resources import data_path
 
 log = logging.getLogger(__name__)
 
@@ -68,7 +69,8 @@ ENGINES: dict[str, tuple[str, str]] = {
 
 
 def voices_dir(settings: TtsSettings) -> Path:
-    return Path(settings.voices_dir).expanduser() if settings.voices_dir else repo_root() / "voices"
+    """`[tts] voices_dir`, else the voices pfea ships."""
+    return Path(settings.voices_dir).expanduser() if settings.voices_dir else data_path("voices")
 
 
 def list_voices(settings: TtsSettings) -> list[str]:
