@@ -79,7 +79,8 @@ def config_toml(cfg: config_mod.Config, comments: bool = False) -> str:
     is preceded by its field's docstring and the file by a header."""
     docs = field_docs() if comments else {}
     lines = [CONFIG_HEADER.rstrip("\n")] if comments else []
-    scalars, sections = [], []
+    scalars: list[tuple[str, Any]] = []
+    sections: list[tuple[str, Any]] = []
     for f in dataclasses.fields(cfg):
         value = getattr(cfg, f.name)
         (sections if dataclasses.is_dataclass(value) else scalars).append((f.name, value))

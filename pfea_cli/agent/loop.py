@@ -163,7 +163,7 @@ class AgentLoop:
                 continue
             if not plan.steps and plan.goal:
                 # Nothing left to do by the plan's reckoning: the evaluator still has the last word.
-                verdict = self._think(result, "evaluate", lambda b: b.evaluate(plan, obs))
+                verdict: Verdict = self._think(result, "evaluate", lambda b: b.evaluate(plan, obs))
                 attempt.verdict = verdict
                 result.success = verdict.success
                 result.message = (
@@ -192,9 +192,7 @@ class AgentLoop:
                 return result
             after: Observation = self._timed(result, "observe", self.detector.observe)
             try:
-                verdict: Verdict = self._think(
-                    result, "evaluate", lambda b: b.evaluate(plan, after)
-                )
+                verdict = self._think(result, "evaluate", lambda b: b.evaluate(plan, after))
             except BrainError as exc:
                 verdict = Verdict(False, f"the evaluator failed: {exc}")
             attempt.verdict = verdict

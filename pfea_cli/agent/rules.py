@@ -112,6 +112,14 @@ def _dest(intent: Intent, obs: Observation, objs: list[ObjectView]) -> ObjectVie
     raise _Refuse("where should I put them? Say for example 'into the box'")
 
 
+def _place_dest(intent: Intent, obs: Observation, objs: list[ObjectView]) -> ObjectView:
+    """Where a placing intent puts `objs` (only a stack may stand on no base)."""
+    dest = _dest(intent, obs, objs)
+    if dest is None:
+        raise _Refuse("where should I put them? Say for example 'into the box'")
+    return dest
+
+
 def _stack_order(objs: list[ObjectView], order: tuple[str, str] | None) -> list[ObjectView]:
     if order is None:
         return sorted(objs, key=lambda o: -_size(o))  # widest at the bottom is the stable default
@@ -181,7 +189,7 @@ class RulesBrain:
                 if pending_split is None:
                     raise _Refuse("the rest of what? Say which objects go where")
                 objs, first = pending_split
-                dest = _dest(intent, obs, objs)
+                dest = _place_dest(intent, obs, objs)
                 half = max(1, len(objs) // 2)
                 assign = [(o, first) for o in objs[:half]] + [(o, dest) for o in objs[half:]]
                 goal.append(
@@ -264,7 +272,7 @@ class RulesBrain:
                 )
                 steps += self._moves(pairs, obs)
                 continue
-            dest = _dest(intent, obs, objs)
+            dest = _place_dest(intent, obs, objs)
             if intent.split_with_next:
                 pending_split = (sorted(objs, key=_size), dest)
                 continue

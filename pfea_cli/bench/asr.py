@@ -139,7 +139,7 @@ class Synth:
         if path.is_file():
             samples, rate = read_wav(path)
             return resample(samples, rate, RATE)
-        audio = self._speaker(spec).synthesize(text)  # type: ignore[attr-defined]
+        audio = self._speaker(spec).synthesize(text)
         samples = resample(audio.samples, audio.rate, RATE)
         write_wav(path, samples, RATE)
         return samples

@@ -137,7 +137,9 @@ def _entry(name: str, raw: dict[str, Any], colors: dict[str, list[float]]) -> En
         )
     if raw["color"] not in colors:
         raise CatalogError(f"catalog object '{name}': colour '{raw['color']}' is not in [colors]")
-    dims = {k: raw[k] for k in ("size", "radius", "height", "length", "parts", "wall") if k in raw}
+    dims: dict[str, Any] = {
+        k: raw[k] for k in ("size", "radius", "height", "length", "parts", "wall") if k in raw
+    }
     sides = raw.get("sides")
     if raw["shape"] == "prism" and sides is None:
         raise CatalogError(f"catalog object '{name}': a prism needs 'sides'")

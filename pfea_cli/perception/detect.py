@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from typing import Protocol
+from typing import Protocol, TypedDict
 
 import cv2
 import numpy as np
@@ -29,7 +29,17 @@ class Detector(Protocol):
         object phrases before they look, so the model is queried for exactly those."""
 
 
-def describe_points(pts: np.ndarray) -> dict[str, object]:
+class PointGeometry(TypedDict):
+    """What describe_points finds: world frame, metres and radians."""
+
+    position: tuple[float, float, float]
+    aabb_min: tuple[float, float, float]
+    aabb_max: tuple[float, float, float]
+    yaw: float
+    footprint: list[tuple[float, float]]
+
+
+def describe_points(pts: np.ndarray) -> PointGeometry:
     """Geometry of one object's world points: centre, box, footprint hull, principal-axis yaw."""
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     top = pts[pts[:, 2] > hi[2] - 0.012]
@@ -44,8 +54,8 @@ def describe_points(pts: np.ndarray) -> dict[str, object]:
     hull = cv2.convexHull(pts[:, :2].astype(np.float32)).reshape(-1, 2)
     return {
         "position": (float(centre_xy[0]), float(centre_xy[1]), float((lo[2] + hi[2]) / 2)),
-        "aabb_min": tuple(float(v) for v in lo),
-        "aabb_max": tuple(float(v) for v in hi),
+        "aabb_min": (float(lo[0]), float(lo[1]), float(lo[2])),
+        "aabb_max": (float(hi[0]), float(hi[1]), float(hi[2])),
         "yaw": yaw,
         "footprint": [(float(x), float(y)) for x, y in hull],
     }
@@ -87,8 +97,8 @@ class SimMaskDetector:
                     color=entry.color,
                     position=geo["position"],
                     aabb_min=geo["aabb_min"],
-                    aabb_max=geo["aabb_max"],  # type: ignore[arg-type]
-                    yaw=float(geo["yaw"]),  # type: ignore[arg-type]
+                    aabb_max=geo["aabb_max"],
+                    yaw=float(geo["yaw"]),
                     attributes={**attrs, "pixels": int(len(us))},
                 )
             )

@@ -122,7 +122,9 @@ def detect_board(
     corners, ids, _, _ = cv2.aruco.CharucoDetector(board).detectBoard(_to_gray(image))
     if ids is None or len(ids) < MIN_CORNERS or board.checkCharucoCornersCollinear(ids):
         return None
-    obj, img = board.matchImagePoints(corners, ids)
+    # cv2's stub types detectedCorners as a sequence of arrays; a ChArUco board takes one (N, 1, 2)
+    # array of corners, which is what OpenCV documents for it.
+    obj, img = board.matchImagePoints(corners, ids)  # type: ignore[call-overload]
     K = intrinsics.matrix
     d = np.zeros(5) if dist is None else np.asarray(dist, dtype=np.float64)
     ok, rvec, tvec = cv2.solvePnP(obj, img, K, d, flags=cv2.SOLVEPNP_IPPE)

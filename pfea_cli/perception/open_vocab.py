@@ -268,7 +268,8 @@ class OpenVocabDetector:
             for box, score in zip(boxes, scores, strict=True):
                 view = box_to_view(box, seg, obs, self.camera, depth, phrase)
                 if view is not None and (view.name not in best or best[view.name].score < score):
-                    best[view.name] = Candidate(float(score), view, tuple(float(b) for b in box))
+                    x0, y0, x1, y1 = (float(b) for b in box)
+                    best[view.name] = Candidate(float(score), view, (x0, y0, x1, y1))
             cands = tuple(sorted(best.values(), key=lambda c: -c.score))
             out.append(Match(phrase, cands, self.settings.ambiguity_ratio))
         return out
@@ -336,9 +337,9 @@ def box_to_view(
         category="object",
         color="",
         position=geo["position"],
-        aabb_min=geo["aabb_min"],  # type: ignore[arg-type]
+        aabb_min=geo["aabb_min"],
         aabb_max=geo["aabb_max"],
-        yaw=float(geo["yaw"]),  # type: ignore[arg-type]
+        yaw=float(geo["yaw"]),
         attributes={"pixels": int(len(vs)), "container": False},
     )
 

@@ -14,6 +14,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import cv2
 import numpy as np
@@ -294,7 +295,7 @@ def _inherit(view: ObjectView, previous: tuple[ObjectView, ...]) -> ObjectView:
     if p.category == "block" and (view.category == "object" or hidden):
         # A block under another shows only its sides now: it is still the block it was, where
         # it was (the centroid of what is left in view is off-centre).
-        kept = {
+        kept: dict[str, Any] = {
             k: p.attributes[k]
             for k in ("sides", "corners", "shape", "aliases", "name_base")
             if k in p.attributes

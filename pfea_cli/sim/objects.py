@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 
 import cv2
@@ -81,7 +82,10 @@ def _cube_mesh(half: list[float]) -> tuple[list, list, list, list]:
         ((0, 1, 0), [(hx, hy, -hz), (-hx, hy, -hz), (-hx, hy, hz), (hx, hy, hz)]),
         ((0, -1, 0), [(-hx, -hy, -hz), (hx, -hy, -hz), (hx, -hy, hz), (-hx, -hy, hz)]),
     ]
-    verts, idx, norms, uvs = [], [], [], []
+    verts: list[list[float]] = []
+    norms: list[list[float]] = []
+    uvs: list[list[float]] = []
+    idx: list[int] = []
     for n, corners in faces:
         base = len(verts)
         verts += [list(c) for c in corners]
@@ -192,7 +196,11 @@ def _ellipsoid(cid: int, d: dict, rgba: list[float], entry: Entry) -> tuple[int,
     return _mesh(cid, *_ellipsoid_mesh(*d["size"]), rgba)
 
 
-def _round(geom: int, lie: bool) -> object:
+Primitive = Callable[[int, dict, list[float], Entry], tuple[int, int]]
+"""Builds one shape's collision and visual shape: (cid, dims, rgba, entry) -> their ids."""
+
+
+def _round(geom: int, lie: bool) -> Primitive:
     def make(cid: int, d: dict, rgba: list[float], entry: Entry) -> tuple[int, int]:
         r = d["radius"]
         length = d["length"] if geom == p.GEOM_CAPSULE else d.get("height", 0.0)
@@ -213,7 +221,7 @@ def _round(geom: int, lie: bool) -> object:
     return make
 
 
-_PRIMITIVES = {
+_PRIMITIVES: dict[str, Primitive] = {
     "box": _box,
     "prism": _prism,
     "ellipsoid": _ellipsoid,

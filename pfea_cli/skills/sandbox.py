@@ -166,11 +166,13 @@ def _literal(node: ast.expr, line: int) -> str | int | float | bool:
         isinstance(node, ast.UnaryOp)
         and isinstance(node.op, (ast.USub, ast.UAdd))
         and isinstance(node.operand, ast.Constant)
-        and type(node.operand.value) in (int, float)
+        and isinstance(node.operand.value, (int, float))
+        and not isinstance(node.operand.value, bool)
     ):
-        value = node.operand.value
-        return -value if isinstance(node.op, ast.USub) else value
-    if not isinstance(node, ast.Constant) or type(node.value) not in (str, int, float, bool):
+        number = node.operand.value
+        return -number if isinstance(node.op, ast.USub) else number
+    # (bool is an int; the parser makes no other subclasses of these)
+    if not isinstance(node, ast.Constant) or not isinstance(node.value, (str, int, float)):
         if isinstance(node, ast.Constant):
             what = "None" if node.value is None else f"a {type(node.value).__name__} literal"
         else:
