@@ -1,0 +1,9 @@
+#!/usr/bin/env bash
+# The system packages the tests need: PortAudio, espeak-ng, sox, and PulseAudio for the null sink
+# that .ci/pulse.sh starts. Runs as root (a container has no sudo) or through sudo as a user.
+set -euo pipefail
+sudo=""
+[ "$(id -u)" = 0 ] || sudo=sudo
+$sudo env DEBIAN_FRONTEND=noninteractive apt-get update -qq
+$sudo env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq \
+  libportaudio2 espeak-ng sox pulseaudio pulseaudio-utils libasound2-plugins >/dev/null
