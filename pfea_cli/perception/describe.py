@@ -214,15 +214,7 @@ def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description
         attrs["container"] = False
         if shape.corners and long_m < CONTAINER_MIN_M:
             category = "block"
-            word = SHAPE_WORDS[shape.corners]
-            attrs.update(sides=shape.corners, corners=shape.corners, shape="prism")
-            # Name and label carry the two phrases people use ('red block', 'square block'), so
-            # either grounds exactly: grounding matches both.
-            if shape.corners == 4:
-                label, name_base = f"{color} block", "square_block"
-            else:
-                label, name_base = f"{word} block", f"{color}_block"
-            attrs["aliases"] = [f"{color} block", f"{word} block", f"{color} {word} block", word]
+            label, name_base = _block_names(color, shape.corners, attrs)
         else:
             category = "object"
             attrs.update(shape="round" if not shape.flat_top else "irregular", corners=0)
@@ -243,6 +235,18 @@ def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description
         yaw=yaw,
         attributes=attrs,
     )
+
+
+def _block_names(color: str, corners: int, attrs: dict[str, Any]) -> tuple[str, str]:
+    """A block's label and name; its attributes get its corners and aliases."""
+    word = SHAPE_WORDS[corners]
+    attrs.update(sides=corners, corners=corners, shape="prism")
+    attrs["aliases"] = [f"{color} block", f"{word} block", f"{color} {word} block", word]
+    # Name and label carry the two phrases people use ('red block', 'square block'), so either
+    # grounds exactly: grounding matches both.
+    if corners == 4:
+        return f"{color} block", "square_block"
+    return f"{word} block", f"{color}_block"
 
 
 def _pca_yaw(xy: np.ndarray) -> float:
