@@ -11,8 +11,10 @@ def test_perception_bench_command():
 
     from pfea_cli.cli.main import app
 
-    res = CliRunner().invoke(app, ["perception-bench", "--engine", "tabletop-seg", "--scenes", "2",
-                                   "--seeds", "1", "--json"])
+    res = CliRunner().invoke(
+        app,
+        ["perception-bench", "--engine", "tabletop-seg", "--scenes", "2", "--seeds", "1", "--json"],
+    )
     assert res.exit_code == 0, res.output
     out = json.loads(res.output)
     assert out["frames"] == 1 and out["categories"]["block"]["recall"] == 1.0

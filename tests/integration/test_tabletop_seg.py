@@ -91,7 +91,7 @@ def _degrade(depth: np.ndarray, seed: int) -> np.ndarray:
     d[rng.random(depth.shape) < 0.05] = 0
     for _ in range(12):
         v, u = rng.integers(0, depth.shape[0] - 12), rng.integers(0, depth.shape[1] - 12)
-        d[v:v + 12, u:u + 12] = 0
+        d[v : v + 12, u : u + 12] = 0
     return d
 
 

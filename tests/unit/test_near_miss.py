@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from pfea_cli.config import AgentSettings
+from pfea_cli.knowledge.catalog import get
 from pfea_cli.language import near_miss
 
-RATIO = AgentSettings().near_miss_max_ratio
 from pfea_cli.messages import ObjectView, Observation
-from pfea_cli.knowledge.catalog import get
+
+RATIO = AgentSettings().near_miss_max_ratio
 
 
 def view(name: str, x: float = 0.5) -> ObjectView:
@@ -29,7 +30,9 @@ def scene(*names: str) -> Observation:
 
 
 def test_sound_alike_of_a_visible_object_is_taken_and_said():
-    text, fixes = near_miss.correct("Put the pair on the plate.", scene("pear", "apple", "plate"), RATIO)
+    text, fixes = near_miss.correct(
+        "Put the pair on the plate.", scene("pear", "apple", "plate"), RATIO
+    )
     assert text == "Put the pear on the plate."
     assert [f.note for f in fixes] == ["I heard 'pair' — taking the pear"]
 
@@ -40,7 +43,9 @@ def test_misspelling_within_the_edit_distance():
 
 
 def test_absent_object_is_never_replaced_by_a_visible_one():
-    text, fixes = near_miss.correct("Put the pair on the plate", scene("apple", "orange", "plate"), RATIO)
+    text, fixes = near_miss.correct(
+        "Put the pair on the plate", scene("apple", "orange", "plate"), RATIO
+    )
     assert fixes == []
     assert "pear" in text  # so the planner says "I don't see a pear"
 
