@@ -158,10 +158,10 @@ def _filters(ref: Ref, chosen: list[ObjectView]) -> list[ObjectView]:
     tests: list[Callable[[ObjectView], bool]] = []
     if ref.colors:
         tests.append(lambda o: o.color in ref.colors)
-    for tag in ref.tags:
-        tests.append(lambda o, t=tag: t in _tags(o))
-    for tag in ref.not_tags:
-        tests.append(lambda o, t=tag: t not in _tags(o))
+    if ref.tags:
+        tests.append(lambda o: all(t in _tags(o) for t in ref.tags))
+    if ref.not_tags:
+        tests.append(lambda o: not any(t in _tags(o) for t in ref.not_tags))
     if ref.not_categories:
         tests.append(lambda o: o.category not in ref.not_categories)
     if ref.symmetric is not None:

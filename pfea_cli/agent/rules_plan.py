@@ -61,7 +61,7 @@ def plan_command(cmd: Command, scene: Scene) -> Draft:
         elif isinstance(action, LineUp):
             plan_line(action, scene, draft)
         scene.taken = set(draft.moved)
-    for pick, objs in draft.picked:
+    for _pick, objs in draft.picked:
         if not {o.name for o in objs} <= draft.moved:
             raise Refusal(f"where should I put {the(objs)}? Say for example 'in the box'")
     _stay_put(keeps, scene, draft)

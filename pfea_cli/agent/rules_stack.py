@@ -151,7 +151,7 @@ def plan_line(line: LineUp, scene: Scene, draft: Draft) -> None:
                        (nxt.label, prev.label, side)),
                   _line_clause(pred, prev, nxt))  # fmt: skip
         draft.goal.append(_line_clause(pred, prev, nxt))
-    draft.outcome.append(f"{the(objs)} stand in a row" + (f", left to right" if side == "right"
+    draft.outcome.append(f"{the(objs)} stand in a row" + (", left to right" if side == "right"
                                                           else ""))  # fmt: skip
     draft.moved |= {o.name for o in objs[1:]}
     draft.anchors.add(objs[0].name)

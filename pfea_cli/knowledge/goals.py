@@ -109,7 +109,7 @@ class _Scene:
     ) -> None:
         self.state = list(state)
         self.initial = None if initial is None else list(initial)
-        self.base = self.state if initial is None else self.initial
+        self.base: list[ObjectView] = self.state if self.initial is None else self.initial
         self.view = view
         self.by_name = {v.name: v for v in self.state}
 

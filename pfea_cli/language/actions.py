@@ -6,13 +6,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from pfea_cli.language import stacking
+from pfea_cli.language import keeping, stacking
 from pfea_cli.language.clauses import dest_index
 from pfea_cli.language.frames import Action, Keep, LineUp, Pick, Place, Ref, Stack, Unclear
 from pfea_cli.language.lexicon import (
-    CORRECTION,
     DOABLE_RELATIONS,
-    KEEP_VERBS,
     TABLE_WORDS,
     UNSUPPORTED_VERBS,
 )
@@ -94,9 +92,9 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     lead = next((t for t in toks if not t.function), None)
     if lead is not None and lead.text == "but" and any(t.kind == "VERB" for t in toks):
         lead.used = True  # '..., but leave the cup where it is'
-    toks = _corrected(toks)
+    toks = keeping.corrected(toks)
     _refuse_non_commands(toks)
-    keep = _negated_keep(toks)
+    keep = keeping.negated_keep(toks)
     if keep is not None:
         return _done(ctx, keep)
     verb = next((t for t in toks if t.kind == "VERB"), None)
@@ -106,8 +104,8 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     if verb is None:
         return _verbless(toks, ctx)
     verb.used = True
-    if verb.text in ("leave", "keep") and _keeps(toks):
-        return _done(ctx, _keep(toks, verb))
+    if verb.text in ("leave", "keep") and keeping.keeps(toks):
+        return _done(ctx, keeping.keep(toks, verb))
     if stacking.is_stack_verb(verb, toks):
         return _done(ctx, stacking.parse_stack(toks, verb, ctx.objects))
     if stacking.is_line_verb(verb, toks):
@@ -143,87 +141,6 @@ def _refuse_non_commands(toks: list[Token]) -> None:
                       "stack them, or line them up", (head.text,))  # fmt: skip
 
 
-def _negated_keep(toks: list[Token]) -> Keep | None:
-    """'don't touch the cup', 'do not move the blocks', 'never put the gum in the box'."""
-    for k, t in enumerate(toks[:-1]):
-        if t.kind != "NEG" or t.text in ("no", "not", "nothing", "none"):
-            continue
-        verb = next((u for u in toks[k + 1 : k + 3] if u.kind in ("VERB", "WORD")), None)
-        if verb is None or not (verb.text in KEEP_VERBS or verb.kind == "VERB"):
-            continue
-        rest = toks[toks.index(verb) + 1 :]
-        di = dest_index(rest)
-        ref = parse_ref(rest[:di] if di is not None else rest)
-        if ref is None:
-            return None
-        _use([t, verb])
-        if di is not None:
-            _use(rest[di:])  # 'don't put the gum in the box': it stays where it is
-        return Keep(ref, " ".join(u.text for u in toks))
-    return None
-
-
-def _keeps(toks: list[Token]) -> bool:
-    """'leave X', 'leave X alone / where it is / on the table', not 'leave X on the plate'."""
-    di = dest_index(toks)
-    if di is None:
-        return True
-    after = [t for t in toks[di + 1 :] if t.kind not in ("DET",)]
-    return bool(after) and (after[0].text in TABLE_WORDS or after[0].text in ("it", "there"))
-
-
-def _keep(toks: list[Token], verb: Token) -> Keep:
-    rest = toks[toks.index(verb) + 1 :]
-    stop = next((k for k, t in enumerate(rest) if t.kind in ("KEEPW", "REL")), len(rest))
-    ref = parse_ref(rest[:stop])
-    if ref is None:
-        raise Unclear("leave what where it is? Say for example 'leave the cup where it is'")
-    _use([t for t in rest[stop:] if t.kind in ("KEEPW", "REL", "LOC", "DET", "FILLER")])
-    return Keep(ref, " ".join(t.text for t in toks))
-
-
-def _corrected(toks: list[Token]) -> list[Token]:
-    """'put the soap in the box, sorry, I meant the sponge' / '..., no, on the hexagon':
-    what follows the correction replaces the object or the destination it matches."""
-    marks = [k for k, t in enumerate(toks) if t.text in CORRECTION and k > 0]
-    if not marks:
-        return toks
-    k = marks[0]
-    j = k
-    while j < len(toks) and (toks[j].text in CORRECTION or toks[j].kind == "PUNCT"):
-        j += 1
-    left, right = toks[:k], toks[j:]
-    if not right or parse_ref(_copy(right)) is None and right[0].kind != "REL":
-        return toks
-    _use(toks[k:j])
-    di = dest_index(left)
-    if right[0].kind == "REL":
-        out = (left[:di] if di is not None else left) + right
-    elif di is not None and _container_words(right):
-        out = left[: di + 1] + right
-    else:
-        verb = next((n for n, t in enumerate(left) if t.kind == "VERB"), -1)
-        tail = left[di:] if di is not None else []
-        out = left[: verb + 1] + right + tail
-    _use([t for t in left if t not in out])
-    return out
-
-
-def _copy(toks: list[Token]) -> list[Token]:
-    return [Token(t.text, t.kind, t.value, t.index) for t in toks]
-
-
-def _container_words(toks: list[Token]) -> bool:
-    from pfea_cli.knowledge.catalog import catalog
-
-    for t in toks:
-        if t.kind == "NAME":
-            return all(catalog()[n].container for n in t.value)
-        if t.kind == "CAT":
-            return t.value in ("bowl", "plate", "box")
-    return False
-
-
 def _repeat(toks: list[Token], at: int, ctx: Context) -> list[Action]:
     """'then do the same with the banana', 'so does the wrench', 'same for the blue one'."""
     if ctx.last is None:
@@ -240,7 +157,7 @@ def _with_objects(action: Action, ref: Ref) -> Action:
 
     if isinstance(action, Keep):
         return Keep(ref, action.text)
-    return replace(action, objects=ref)  # type: ignore[type-var]
+    return replace(action, objects=ref)
 
 
 def _verbless(toks: list[Token], ctx: Context) -> list[Action]:
@@ -366,7 +283,7 @@ def _destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> A
         if ctx.verb_kind == "pick":
             return Pick(objects.with_(location="table"), text)
         return Place(objects.with_(location="table"), "in", (), text=text)
-    if loc is not None and parse_ref(_copy(dest)) is None:
+    if loc is not None and parse_ref(keeping.copy_tokens(dest)) is None:
         _use(dest)
         return Place(objects, relation, (), location=loc.text, text=text)
     refs = _dest_refs(dest, relation, ctx)
@@ -388,7 +305,7 @@ def _can_do() -> str:
 def _distribution(dest: list[Token], objects: Ref) -> tuple[int | None, bool, list[Token]]:
     """'on each plate' / ', two each' / 'one in each bowl': how many per destination."""
     per: int | None = None
-    out = []
+    out: list[Token] = []
     for k, t in enumerate(dest):
         if t.kind == "QUANT" and t.value == "each":
             t.used = True

@@ -155,8 +155,11 @@ def describe(x: object) -> str:
                  and not (f.name == "definite" and x.definite)]  # fmt: skip
         return "Ref(" + ", ".join(parts) + ")"
     if is_dataclass(x):
-        parts = [f"{f.name}={describe(getattr(x, f.name))}" for f in fields(x)
-                 if f.name != "text" and getattr(x, f.name) not in ((), None, "", False)]  # fmt: skip
+        parts = [
+            f"{f.name}={describe(getattr(x, f.name))}"
+            for f in fields(x)
+            if f.name != "text" and getattr(x, f.name) not in ((), None, "", False)
+        ]
         return f"{type(x).__name__}(" + ", ".join(parts) + ")"
     if isinstance(x, tuple):
         return "(" + ", ".join(describe(v) for v in x) + ")"

@@ -141,7 +141,8 @@ NEGATIONS = ("don't", "do not", "dont", "never", "no", "not", "doesn't", "does n
 
 COLOR_WORDS = {"grey": "gray", "violet": "purple", "beige": "tan", "gold": "yellow",
                "golden": "yellow", "silver": "gray", "crimson": "red", "navy": "blue",
-               "turquoise": "cyan", "teal": "cyan", "cream": "white", "light blue": "cyan"}  # fmt: skip
+               "turquoise": "cyan", "teal": "cyan", "cream": "white",
+               "light blue": "cyan"}  # fmt: skip
 
 SUPERLATIVES: dict[str, tuple[str, str]] = {
     "biggest": ("size", "max"), "largest": ("size", "max"), "bigger": ("size", "max"),
@@ -172,7 +173,8 @@ POSITION_ADJ = {"left": ("left", "max"), "right": ("right", "max"), "front": ("f
 ORDER_WORDS = (
     "order", "alphabetical", "alphabetically", "alphabetic", "reverse", "reversed",
     "backwards", "ascending", "descending", "increasing", "decreasing", "size", "based on",
-    "according to", "in order of", "depending on", "ordered by", "sorted by", "sides", "side", "corners", "corner", "vertices", "edges",
+    "according to", "in order of", "depending on", "ordered by", "sorted by", "sides", "side",
+    "corners", "corner", "vertices", "edges",
     "number of", "the number of", "fewest", "least", "most", "fewer", "more", "bottom", "top",
     "base", "sided", "first", "last", "left to right", "right to left",
 )  # fmt: skip
@@ -223,7 +225,8 @@ GLUE = ("use", "used", "using", "come", "comes", "made", "has", "have", "having"
         "is", "are", "people", "someone", "something", "anything", "one", "things",
         "ones", "in it", "on it", "in them", "on them", "the alphabet", "in the alphabet",
         "alphabet", "letter", "earlier", "later", "than", "like", "look", "looks", "for",
-        "with", "of", "in", "on", "to", "at", "by", "can", "could", "you", "your", "we")  # fmt: skip
+        "with", "of", "in", "on", "to", "at", "by", "can", "could", "you", "your",
+        "we")  # fmt: skip
 """Words of a relative clause inside a description ('the things you use in the bathroom',
 'the letters that come before G in the alphabet'): read only around a tag or test."""
 

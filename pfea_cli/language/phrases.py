@@ -6,6 +6,7 @@ Every token a rule reads is marked used; the clause parser reports whatever cont
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from pfea_cli.knowledge.catalog import catalog
@@ -249,69 +250,99 @@ def _location(toks: list[Token], k: int, acc: _Acc) -> int:
 
 
 def _word(t: Token, toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int:
-    kind, value = t.kind, t.value
     negate = acc.negate_next
-    if kind not in ("DET", "AUX", "GLUE"):
+    if t.kind not in ("DET", "AUX", "GLUE"):
         acc.negate_next = False
-    if kind == "DET":
-        t.used = True
-        acc.definite = acc.definite and t.text not in ("a", "an")
-    elif kind == "QUANT":
-        _quantity(t, acc)
-    elif kind == "ORD":
-        t.used = True
-        acc.ordinal = value
-    elif kind == "NAME":
-        t.used = True
-        acc.names.append(value)
-        acc.name_words.append(t.text)
-        acc.plural = acc.plural or t.text in plural_forms()
-    elif kind == "LETTER":
-        t.used = True  # a letter the catalog has no block for is said to be missing
-        acc.names.append(frozenset({letter_names().get(value, f"letter_{value.lower()}")}))
-    elif kind == "CAT":
-        t.used = True
-        (acc.not_categories if negate else acc.categories).append(value)
-        acc.plural = acc.plural or t.text.endswith("s") or t.text in MASS_NOUNS
-    elif (
-        kind == "GEN"
-        and t.text == "one"
-        and k + 1 < len(toks)
-        and toks[k + 1].kind in ("CAT", "NAME", "COLOR", "GEN", "SIZE", "SUP", "POS")
-    ):
+    nxt = toks[k + 1] if k + 1 < len(toks) else None
+    if t.kind == "GEN" and t.text == "one" and nxt is not None and nxt.kind in _COUNTED:
         t.used = True  # 'one block', 'one red one'
         acc.count = 1
-    elif kind == "GEN":
+    elif t.kind in _READERS:
         t.used = True
-        acc.generic = True
-        acc.plural = acc.plural or t.text in _PLURAL_GENERIC
-    elif kind == "REST":
-        t.used = True
-        acc.rest = True
-        acc.plural = True
-    elif kind == "COLOR":
-        t.used = True
-        acc.colors.append(value)
-    elif kind in ("TAG", "SHAPE"):
-        t.used = True
-        (acc.not_tags if negate else acc.tags).append(value)
-    elif kind == "SYM":
-        t.used = True
-        acc.symmetric = (not value) if negate else value
-    elif kind in ("SUP", "SIZE", "POS"):
-        t.used = True
-        acc.superlative = value
-    elif kind == "FILLER" and t.text in ("it", "them", "they", "those", "these") and pronouns:
-        t.used = True
-        acc.pronoun = True
-        acc.plural = t.text != "it"
-    elif kind == "AUX" and t.text in ("them", "they") and pronouns:
-        t.used = True
-        acc.pronoun = True
-        acc.plural = True
-    elif kind == "CONJ" or (kind == "PUNCT" and t.text == ","):
+        _READERS[t.kind](t, acc, negate)
+    elif t.text in ("it", "them", "they", "those", "these") and pronouns:
+        if t.kind in ("FILLER", "AUX"):
+            t.used = True
+            acc.pronoun = True
+            acc.plural = t.text != "it"
+    elif t.kind == "CONJ" or (t.kind == "PUNCT" and t.text == ","):
         t.used = True
     return k + 1
+
+
+_COUNTED = frozenset({"CAT", "NAME", "COLOR", "GEN", "SIZE", "SUP", "POS"})
+
+
+def _det(t: Token, acc: _Acc, negate: bool) -> None:
+    acc.definite = acc.definite and t.text not in ("a", "an")
+
+
+def _name(t: Token, acc: _Acc, negate: bool) -> None:
+    acc.names.append(t.value)
+    acc.name_words.append(t.text)
+    acc.plural = acc.plural or t.text in plural_forms()
+
+
+def _letter_name(t: Token, acc: _Acc, negate: bool) -> None:
+    # A letter the catalog has no block for is kept, to be said to be missing.
+    acc.names.append(frozenset({letter_names().get(t.value, f"letter_{t.value.lower()}")}))
+
+
+def _category(t: Token, acc: _Acc, negate: bool) -> None:
+    (acc.not_categories if negate else acc.categories).append(t.value)
+    acc.plural = acc.plural or t.text.endswith("s") or t.text in MASS_NOUNS
+
+
+def _generic(t: Token, acc: _Acc, negate: bool) -> None:
+    acc.generic = True
+    acc.plural = acc.plural or t.text in _PLURAL_GENERIC
+
+
+def _rest(t: Token, acc: _Acc, negate: bool) -> None:
+    acc.rest = True
+    acc.plural = True
+
+
+def _tag(t: Token, acc: _Acc, negate: bool) -> None:
+    (acc.not_tags if negate else acc.tags).append(t.value)
+
+
+def _symmetry(t: Token, acc: _Acc, negate: bool) -> None:
+    acc.symmetric = (not t.value) if negate else t.value
+
+
+def _set(field_name: str) -> Callable[[Token, _Acc, bool], None]:
+    def read(t: Token, acc: _Acc, negate: bool) -> None:
+        setattr(acc, field_name, t.value)
+
+    return read
+
+
+def _append(field_name: str) -> Callable[[Token, _Acc, bool], None]:
+    def read(t: Token, acc: _Acc, negate: bool) -> None:
+        getattr(acc, field_name).append(t.value)
+
+    return read
+
+
+_READERS: dict[str, Callable[[Token, _Acc, bool], None]] = {
+    "DET": _det,
+    "QUANT": lambda t, acc, negate: _quantity(t, acc),
+    "ORD": _set("ordinal"),
+    "NAME": _name,
+    "LETTER": _letter_name,
+    "CAT": _category,
+    "GEN": _generic,
+    "REST": _rest,
+    "COLOR": _append("colors"),
+    "TAG": _tag,
+    "SHAPE": _tag,
+    "SYM": _symmetry,
+    "SUP": _set("superlative"),
+    "SIZE": _set("superlative"),
+    "POS": _set("superlative"),
+}
+"""How each kind of word adds to a description."""
 
 
 def _quantity(t: Token, acc: _Acc) -> None:

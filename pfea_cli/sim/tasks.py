@@ -15,13 +15,12 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from pfea_cli.config import repo_root
 from pfea_cli.knowledge.goals import PREDICATES, GoalError, validate
 from pfea_cli.sim.scenes import SceneError, get_scene
 
 TASKS_PATH = Path(__file__).with_name("tasks.toml")
 REAL_TASKS_PATH = Path(__file__).with_name("tasks_real.toml")
-CORPUS_DIR = repo_root() / "tests" / "corpus"
+CORPUS_DIR = Path(__file__).resolve().parents[2] / "tests" / "corpus"
 """Issue 12's instruction corpus: one folder per part (tuned/, heldout/), one TOML per scene."""
 SUITES = ("paper", "real", "corpus")
 EXPECTS = ("refuse", "ask")

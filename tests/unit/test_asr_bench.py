@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 
 from pfea_cli.bench import asr as bench
-from pfea_cli.cli.main import app
 
 
 def test_suite_is_the_paper_instructions_and_paraphrases() -> None:

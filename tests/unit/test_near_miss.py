@@ -5,7 +5,6 @@ from __future__ import annotations
 from pfea_cli.config import AgentSettings
 from pfea_cli.knowledge.catalog import get
 from pfea_cli.language import near_miss
-
 from pfea_cli.messages import ObjectView, Observation
 
 RATIO = AgentSettings().near_miss_max_ratio
