@@ -84,7 +84,9 @@ def _stay_put(keeps: list[Keep], scene: Scene, draft: Draft) -> None:
     still = [o.name for o in scene.movable if o.name not in draft.moved]
     if still:
         draft.goal.append({"pred": "unmoved", "objects": still})
-        draft.outcome.append(f"{the([scene.find(n) for n in still])} stay where they are")  # type: ignore[misc]
+        views = [v for v in (scene.find(n) for n in still) if v is not None]
+        verb = "stays where it is" if len(views) == 1 else "stay where they are"
+        draft.outcome.append(f"{the(views)} {verb}")
 
 
 def _place(p: Place, scene: Scene, draft: Draft) -> None:
@@ -126,7 +128,10 @@ def _refuse_location(p: Place, scene: Scene) -> None:
     holders = [o for o in scene.obs.objects if o.is_container]
     can = " or ".join(f"{'on' if o.category == 'plate' else 'in'} the {o.label}" for o in holders)
     where = f"{LOCATION_WORDS.get(p.relation, p.relation.replace('_', ' '))} the {p.location}"
-    what = p.objects.words or "things"
+    try:
+        what = the(resolve(p.objects, scene))
+    except Refusal:
+        what = p.objects.words or "things"
     lead = f"I can put things {can}; " if can else ""
     raise Refusal(f"{lead}I can't put {what} {where}")
 
