@@ -10,6 +10,7 @@ from pathlib import Path
 from statistics import mean
 from typing import Any
 
+from pfea_cli.bench.report_corpus import corpus_sections, false_done, is_blind, part_summary
 from pfea_cli.sim.tasks import Task, real_tasks
 
 PAPER_ABLATION = {  # Table "three_data": average partial-credit score
@@ -23,12 +24,16 @@ PAPER_TOTALS = {
     "real": {"pfea": 0.68, "llm": 0.40},  # Table "real_data": no planning column
 }
 SCORING = (
-    "Success: the task's goal holds on the simulator's true state at the end (1/0). "
-    "Score (ablation table, the paper's partial credit): 1 when the goal holds; 0.25 when a "
-    "*corresponding action* was executed — at least one pick_place/stack_on of an object the goal "
-    "is about completed without error, even if the goal does not hold; 0 otherwise. "
-    "Planning success: the agent's first plan, applied to the initial true state by perfect skills "
-    "(no slips, no pushing), reaches the goal."
+    "Success: the task's goal holds on the simulator's true state at the end (1/0); for a task "
+    "that must not be carried out (expect = refuse / ask), nothing moved more than 3 cm, the "
+    "agent did not report success, its reply (and any question) names every expected word, and "
+    "for ask tasks it asked a question (or named the words). **False Done**: the agent reported "
+    "success but the true goal does not hold (for refuse / ask tasks: it reported success at "
+    "all). Score (ablation table, the paper's partial credit): 1 when the goal holds; 0.25 when "
+    "a *corresponding action* was executed — at least one pick_place/stack_on/put_near of an "
+    "object the goal is about completed without error, even if the goal does not hold; 0 "
+    "otherwise. Planning success: the agent's first plan, applied to the initial true state by "
+    "perfect skills (no slips, no pushing), reaches the goal (refuse / ask: it moves nothing)."
 )
 
 
@@ -44,6 +49,7 @@ def aggregate(records: list[dict[str, Any]]) -> dict[tuple[str, str], dict[str, 
     for key, rs in by.items():
         out[key] = {
             "success": mean(float(r["success"]) for r in rs),
+            "false_done": mean(float(r.get("false_done", False)) for r in rs),
             "score": mean(float(r["score"]) for r in rs),
             "planning": mean(float(r["planning_success"]) for r in rs),
             "attempts": mean(float(r["attempts"]) for r in rs),
@@ -67,25 +73,50 @@ def markdown(
         SCORING,
         "",
     ]
-    lines += [
-        "| Scene | Type | Task | Planning (pfea) | paper | PFEA success | paper | LLM+CLIP success | paper |"  # noqa: E501
-        " attempts | s/episode |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
+    if any(t.part for t in tasks):
+        lines += corpus_sections(records, tasks, agents, agg)
+    else:
+        lines += _paper_table(tasks, agg) + _ablation(tasks, agg)
+    lines += _timing(records, wall_s) + _failures(records, tasks)
+    return "\n".join(lines) + "\n"
+
+
+def summary_lines(records: list[dict[str, Any]], tasks: list[Task], agents: list[str]) -> list[str]:
+    """One line per part and agent: success and false Done (what the CLI prints at the end)."""
+    out = []
+    for part, by_agent in part_summary(records, tasks, agents).items():
+        for agent, s in by_agent.items():
+            out.append(
+                f"{part} / {agent}: success {_pct(s['success'])} of {s['episodes']} episodes, "
+                f"false Done {s['false_done']} ({_pct(s['false_done_rate'])}), "
+                f"errors {s['errors']}"
+            )
+    return out
+
+
+def _groups(tasks: list[Task]) -> dict[str, list[Task]]:
     real = [t for t in tasks if t in real_tasks()]
-    groups: dict[str, list[Task]] = {
+    return {
         "prompted": [t for t in tasks if t.prompted and t not in real],
         "unprompted": [t for t in tasks if not t.prompted and t not in real],
         "real": real,
     }
-    for name, group in groups.items():
+
+
+def _paper_table(tasks: list[Task], agg: dict[tuple[str, str], dict[str, float]]) -> list[str]:
+    lines = [
+        "| Scene | Type | Task | Planning (pfea) | paper | PFEA success | paper |"
+        " false Done (pfea) | LLM+CLIP success | paper | attempts | s/episode |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, group in _groups(tasks).items():
         for t in group:
             p = agg.get((t.id, "pfea"), {})
             c = agg.get((t.id, "llm-clip"), {})
             lines.append(
                 f"| {t.scene} | {t.type} | {t.instruction} | {_pct(p.get('planning'))} | {_pct(t.paper.get('planning'))} | "  # noqa: E501
-                f"**{_pct(p.get('success'))}** | {_pct(t.paper.get('pfea'))} | {_pct(c.get('success'))} | "  # noqa: E501
-                f"{_pct(t.paper.get('llm'))} | {p.get('attempts', 0):.2f} | {p.get('wall_s', 0):.1f} |"  # noqa: E501
+                f"**{_pct(p.get('success'))}** | {_pct(t.paper.get('pfea'))} | {_pct(p.get('false_done'))} | "  # noqa: E501
+                f"{_pct(c.get('success'))} | {_pct(t.paper.get('llm'))} | {p.get('attempts', 0):.2f} | {p.get('wall_s', 0):.1f} |"  # noqa: E501
             )
         if group:
 
@@ -96,28 +127,36 @@ def markdown(
             paper = PAPER_TOTALS[name]
             lines.append(
                 f"| | | **{name.capitalize()} total** | {_pct(tot('pfea', 'planning'))} | {_pct(paper.get('planning'))} | "  # noqa: E501
-                f"**{_pct(tot('pfea', 'success'))}** | {_pct(paper['pfea'])} | {_pct(tot('llm-clip', 'success'))} | "  # noqa: E501
-                f"{_pct(paper['llm'])} | | |"
+                f"**{_pct(tot('pfea', 'success'))}** | {_pct(paper['pfea'])} | {_pct(tot('pfea', 'false_done'))} | "  # noqa: E501
+                f"{_pct(tot('llm-clip', 'success'))} | {_pct(paper['llm'])} | | |"
             )
-    lines += [
+    return lines
+
+
+def _ablation(tasks: list[Task], agg: dict[tuple[str, str], dict[str, float]]) -> list[str]:
+    lines = [
         "",
         "## Ablation (average partial-credit score)",
         "",
         "| | " + " | ".join(f"{a} | paper" for a in ("no-planner", "no-evaluator", "pfea")) + " |",
         "|---|" + "---|" * 6,
     ]
-    for name, group in groups.items():
+    for name, group in _groups(tasks).items():
         cells = []
         for a in ("no-planner", "no-evaluator", "pfea"):
             vals = [agg[(t.id, a)]["score"] for t in group if (t.id, a) in agg]
             cells += [_pct(mean(vals)) if vals else "—", _pct(PAPER_ABLATION[a].get(name))]
         if group:
             lines.append(f"| {len(group)} {name} tasks | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _timing(records: list[dict[str, Any]], wall_s: float) -> list[str]:
     stages: dict[str, list[float]] = defaultdict(list)
     for r in records:
         for k, v in r.get("stages_ms", {}).items():
             stages[k].append(v)
-    lines += [
+    lines = [
         "",
         "## Time",
         "",
@@ -131,18 +170,34 @@ def markdown(
         lines.append(
             f"- of which rendering (camera frames): {1000 * mean(render):.0f} ms per episode"
         )
+    return lines
+
+
+def _failures(records: list[dict[str, Any]], tasks: list[Task]) -> list[str]:
+    by_id = {t.id: t for t in tasks}
     fails = [r for r in records if not r["success"]]
-    lines += ["", f"## Failures ({len(fails)})", ""]
-    for r in fails[:200]:
-        task = next((t for t in tasks if t.id == r["task"]), None)
+    shown = [r for r in fails if not is_blind(by_id.get(r["task"]))]
+    lines = ["", f"## Failures ({len(fails)})", ""]
+    if len(shown) < len(fails):
+        lines += [f"{len(fails) - len(shown)} of them are held-out episodes: not listed "
+                  "(the held-out part is reported in aggregate only).", ""]  # fmt: skip
+    for r in shown[:200]:
+        task = by_id.get(r["task"])
         why = r.get("error") or "; ".join(r.get("problems", [])[:2]) or r.get("message", "")
+        said = f' — said: "{_one_line(r["message"])}"' if r.get("message") else ""
+        asked = "".join(f' — asked: "{_one_line(q)}"' for q in r.get("questions", [])[:1])
         replay = ""
         if task is not None and r["agent"] == "pfea":
             replay = f" — replay: `pfea run --task {task.id} --seed {r['seed']} {shlex.quote(task.instruction)}`"  # noqa: E501
         lines.append(
-            f"- {r['agent']} {r['task']} trial {r['trial']} (seed {r['seed']}): {why}{replay}"
+            f"- {r['agent']} {r['task']} trial {r['trial']} (seed {r['seed']}): "
+            f"{why}{said}{asked}{replay}"
         )
-    return "\n".join(lines) + "\n"
+    return lines
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split()).replace("|", "/")[:200]
 
 
 def plot(records: list[dict[str, Any]], tasks: list[Task], agents: list[str], path: Path) -> None:
@@ -185,8 +240,11 @@ def write(
         "plot": out_dir / "success.png",
     }
     paths["report"].write_text(markdown(records, tasks, agents, wall_s, command))
+    summary = {"parts": part_summary(records, tasks, agents), "false_done": false_done(records)}
     paths["json"].write_text(
-        json.dumps({"command": command, "wall_s": wall_s, "trials": records}, indent=1)
+        json.dumps(
+            {"command": command, "wall_s": wall_s, "summary": summary, "trials": records}, indent=1
+        )
     )
     plot(records, tasks, agents, paths["plot"])
     return paths

@@ -9,7 +9,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
-from pfea_cli.bench.episode import run_episode
+from pfea_cli.bench.episode import empty_record, run_episode
 from pfea_cli.config import Config
 from pfea_cli.sim.tasks import Task
 
@@ -28,21 +28,9 @@ def _work(args: tuple[Config, Job]) -> dict[str, Any]:
     try:
         return run_episode(cfg, job.task, job.trial, job.agent, job.brain, job.base_seed)
     except BaseException as exc:  # noqa: BLE001 - the run must go on; the trial is recorded as failed
-        return {
-            "task": job.task.id,
-            "trial": job.trial,
-            "agent": job.agent,
-            "success": False,
-            "score": 0.0,
-            "planning_success": False,
-            "attempts": 0,
-            "error": f"{type(exc).__name__}: {exc}",
-            "wall_s": 0.0,
-            "stages_ms": {},
-            "scene": job.task.scene,
-            "prompted": job.task.prompted,
-            "seed": -1,
-        }
+        record = empty_record(job.task, job.trial, job.agent, -1)
+        record["error"] = f"{type(exc).__name__}: {exc}"
+        return record
 
 
 def jobs_for(

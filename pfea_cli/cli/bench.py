@@ -18,9 +18,15 @@ def register(app: typer.Typer) -> None:
         suite: str = typer.Option(
             "paper",
             "--suite",
-            help="paper (the 20 tasks of Table sim_data) | real (the 4 of Table real_data)",
+            help="paper (the 20 tasks of Table sim_data) | real (the 4 of Table real_data) | "
+            "corpus (issue 12: tests/corpus tuned + heldout, reported apart)",
         ),
-        tasks_file: str = typer.Option("", "--tasks", help="a task TOML file instead of a suite"),
+        tasks_file: str = typer.Option(
+            "",
+            "--tasks",
+            help="task TOML files and/or folders, comma-separated, instead of a suite "
+            "(a folder of folders: one part each)",
+        ),
         trials: int = typer.Option(0, "--trials", help="trials per task (default: [bench] trials)"),
         agents: str = typer.Option(
             "pfea,llm-clip,no-planner,no-evaluator", "--agents", help="comma-separated"
@@ -49,14 +55,14 @@ def register(app: typer.Typer) -> None:
         from pfea_cli.bench import report
         from pfea_cli.bench.agents import AGENTS
         from pfea_cli.bench.runner import jobs_for, run_jobs
-        from pfea_cli.sim.tasks import TaskError, load_tasks, suite_tasks
+        from pfea_cli.sim.tasks import TaskError, load_task_paths, suite_tasks
 
         cfg = cli_common.load_config()
         if perception:
             cfg = config_mod.replace(cfg, "perception", engine=perception)
         try:
             if tasks_file:
-                task_list = load_tasks(tasks_file)
+                task_list = load_task_paths(tasks_file)
             else:
                 task_list = list(suite_tasks(suite))  # an unknown suite names the known ones
         except TaskError as exc:
@@ -95,5 +101,7 @@ def register(app: typer.Typer) -> None:
         console.print(
             f"{len(records)} episodes in {wall:.0f} s ({60 * len(records) / max(wall, 1e-9):.1f} episodes/min)"  # noqa: E501
         )
+        for line in report.summary_lines(records, task_list, agent_list):
+            console.print(line, highlight=False)
         for kind, path in paths.items():
             console.print(f"{kind}: {path}")

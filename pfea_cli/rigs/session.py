@@ -71,6 +71,8 @@ class AgentSession:
             cfg, scene, seed, replace=task.replace if task else None, gui=gui
         )
         self._report = report or (lambda line: None)
+        self.initial = self.rig.truth() if isinstance(self.rig, Rig) else None
+        """The simulated scene's true starting state (for `unmoved` and 'the leftmost ...')."""
         self.loop = AgentLoop(
             self.brain,
             self.rig.skills,
@@ -111,6 +113,8 @@ class AgentSession:
         task = self.task or find_task(instruction, self.scene)
         if task is None:
             return None
+        if isinstance(self.rig, Rig):
+            return self.rig.goal_problems(task.goal, self.initial)
         return self.rig.goal_problems(task.goal)
 
     # --- the daemon's CommandHandler protocol ---

@@ -23,6 +23,8 @@ TASKS_PATH = Path(__file__).with_name("tasks.toml")
 REAL_TASKS_PATH = Path(__file__).with_name("tasks_real.toml")
 CORPUS_DIR = repo_root() / "tests" / "corpus"
 """Issue 12's instruction corpus: one folder per part (tuned/, heldout/), one TOML per scene."""
+CORPUS_PARTS = ("tuned", "heldout")
+"""The corpus's parts in report order (other part folders follow, by name)."""
 SUITES = ("paper", "real", "corpus")
 EXPECTS = ("refuse", "ask")
 _FIELDS = {"id", "scene", "instruction", "prompted", "type", "goal", "oracle", "paper", "replace",
@@ -159,7 +161,10 @@ def load_task_dir(folder: Path) -> list[Task]:
     files = sorted(folder.glob("*.toml"))
     if files:
         return _unique([t for f in files for t in load_tasks(f, folder.name)], str(folder))
-    parts = sorted(d for d in folder.iterdir() if d.is_dir() and any(d.glob("*.toml")))
+    parts = sorted(
+        (d for d in folder.iterdir() if d.is_dir() and any(d.glob("*.toml"))),
+        key=lambda d: (list(CORPUS_PARTS).index(d.name) if d.name in CORPUS_PARTS else 99, d.name),
+    )
     if not parts:
         raise TaskError(f"{folder} holds no task files (*.toml), nor folders of them")
     return _unique([t for d in parts for t in load_task_dir(d)], str(folder))
