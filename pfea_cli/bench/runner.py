@@ -10,9 +10,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from pfea_cli.bench.agents import AGENTS
-from pfea_cli.bench.episode import run_episode
+from pfea_cli.bench.episode import empty_record, run_episode
 from pfea_cli.config import Config
-from pfea_cli.sim.tasks import Task, load_tasks, suite_tasks
+from pfea_cli.sim.tasks import Task, load_task_paths, suite_tasks
 
 
 @dataclass(frozen=True)
@@ -29,27 +29,15 @@ def _work(args: tuple[Config, Job]) -> dict[str, Any]:
     try:
         return run_episode(cfg, job.task, job.trial, job.agent, job.brain, job.base_seed)
     except BaseException as exc:  # noqa: BLE001 - the run must go on; the trial is recorded as failed
-        return {
-            "task": job.task.id,
-            "trial": job.trial,
-            "agent": job.agent,
-            "success": False,
-            "score": 0.0,
-            "planning_success": False,
-            "attempts": 0,
-            "error": f"{type(exc).__name__}: {exc}",
-            "wall_s": 0.0,
-            "stages_ms": {},
-            "scene": job.task.scene,
-            "prompted": job.task.prompted,
-            "seed": -1,
-        }
+        record = empty_record(job.task, job.trial, job.agent, -1)
+        record["error"] = f"{type(exc).__name__}: {exc}"
+        return record
 
 
 def choose_tasks(suite: str, tasks_file: str | None = None, only: str | None = None) -> list[Task]:
     """The tasks of `tasks_file`, else of the named suite (an unknown one is a TaskError that
     names the known ones); `only`: comma-separated ids to keep."""
-    chosen = list(load_tasks(tasks_file) if tasks_file else suite_tasks(suite))
+    chosen = list(load_task_paths(tasks_file) if tasks_file else suite_tasks(suite))
     if only:
         keep = {s.strip() for s in only.split(",")}
         chosen = [t for t in chosen if t.id in keep]

@@ -16,11 +16,18 @@ from pfea_cli.cli.common import UserError, console, default
 Suite = Annotated[
     str,
     typer.Option(
-        "--suite", help="paper (the 20 tasks of Table sim_data) | real (the 4 of Table real_data)"
+        "--suite",
+        help="paper (the 20 tasks of Table sim_data) | real (the 4 of Table real_data) | "
+        "corpus (issue 12: tests/corpus tuned + heldout, reported apart)",
     ),
 ]
 TasksFile = Annotated[
-    str | None, typer.Option("--tasks", help="a task TOML file instead of a suite")
+    str | None,
+    typer.Option(
+        "--tasks",
+        help="task TOML files and/or folders, comma-separated, instead of a suite "
+        "(a folder of folders: one part each)",
+    ),
 ]
 Trials = Annotated[
     int | None, typer.Option("--trials", help=f"trials per task ({default('bench', 'trials')})")
@@ -76,6 +83,8 @@ def bench(
     )
     rate = 60 * len(records) / max(wall, 1e-9)
     console.print(f"{len(records)} episodes in {wall:.0f} s ({rate:.1f} episodes/min)")
+    for line in report.summary_lines(records, task_list, agent_list):
+        console.print(line, highlight=False)
     for kind, path in paths.items():
         console.print(f"{kind}: {path}", highlight=False)
 
