@@ -82,6 +82,11 @@ class _Run:
     result: RunResult
     instruction: str
     feedback: str = ""
+    goal: tuple[dict[str, Any], ...] = ()
+    """The goal of the first plan: what the user asked for, grounded when they spoke."""
+    outcome: str = ""
+    failed: tuple[str, ...] = ()
+    """What the skills said when they failed in the last round."""
     initial: Observation | None = None
     """The scene when the user spoke: what 'leave it where it is' refers to."""
 
@@ -188,6 +193,14 @@ class AgentLoop:
         except BrainError as exc:
             return self._finish(result, f"I could not plan that: {exc}")
         plan = _held_since_start(plan, run.initial or obs)
+        if run.goal:
+            # A re-plan re-reads the scene as it is now; success is still judged on what the
+            # user asked for when they spoke (an object that fell out of view stays asked for).
+            plan = replace(
+                plan, goal=run.goal, expected_outcome=run.outcome or plan.expected_outcome
+            )
+        elif plan.goal:
+            run.goal, run.outcome = plan.goal, plan.expected_outcome
         attempt = Attempt(plan)
         result.attempts.append(attempt)
         if not plan.steps and plan.choices and self.ask is not None:
@@ -237,6 +250,11 @@ class AgentLoop:
         if verdict.success:
             result.success = True
             return self._finish(result, f"Done: {verdict.reason}")
+        failed = tuple(r.message for r in attempt.results if not r.ok)
+        if failed and failed == run.failed:
+            # The same steps failed the same way twice: trying again would only repeat it.
+            return self._finish(result, f"I can't finish this: {failed[0]}; {verdict.reason}")
+        run.failed = failed
         run.feedback = verdict.reason
         more = attempt_no < self.max_attempts
         self.report(f"Not done yet: {verdict.reason}." + (" Trying again." if more else ""))

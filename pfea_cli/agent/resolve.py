@@ -39,6 +39,8 @@ class Scene:
     """World xy direction towards the user."""
     taken: set[str] = field(default_factory=set)
     """Objects an earlier clause already took (for 'the rest', 'the third one')."""
+    bounds: tuple[float, float, float, float] = (0.15, -0.45, 0.85, 0.45)
+    """The workspace on the table: x_min, y_min, x_max, y_max, metres (robot base frame)."""
     rest_of: list[ObjectView] | None = None
     """'some of the fruits ... and the rest ...': what 'the rest' is the rest of."""
     kept: set[str] = field(default_factory=set)
@@ -239,8 +241,7 @@ def measure(quantity: str, scene: Scene) -> Callable[[ObjectView], float]:
     """How big / tall / far left an object is, from its perceived extent and position."""
 
     def size(o: ObjectView) -> float:
-        dx, dy, dz = (o.aabb_max[i] - o.aabb_min[i] for i in range(3))
-        return dx * dy * max(dz, 0.005)
+        return geometry.volume(o)
 
     def along(v: tuple[float, float], sign: float) -> Callable[[ObjectView], float]:
         return lambda o: sign * (o.position[0] * v[0] + o.position[1] * v[1])

@@ -146,15 +146,55 @@ def plan_line(line: LineUp, scene: Scene, draft: Draft) -> None:
         objs = sorted(objs, key=lambda o: _value(o, key), reverse=line.order[1] == "desc")
     side = line.direction or ""
     pred = {"right": "left_of", "left": "right_of"}.get(side, "near")
-    for prev, nxt in zip(objs, objs[1:]):
-        draft.add(Step(f"Put the {nxt.label} {_words(side)} the {prev.label}.", "put_near",
-                       (nxt.label, prev.label, side)),
-                  _line_clause(pred, prev, nxt))  # fmt: skip
+    pairs = list(zip(objs, objs[1:]))
+    backwards = side and _room(objs[-1], _opposite(side), objs, scene) > _room(
+        objs[0], side, objs, scene
+    )
+    if backwards:  # more room before the last one: build the row from its end
+        for prev, nxt in reversed(pairs):
+            draft.add(Step(f"Put the {prev.label} {_words(_opposite(side))} the {nxt.label}.",
+                           "put_near", (prev.label, nxt.label, _opposite(side))),
+                      _line_clause(pred, prev, nxt))  # fmt: skip
+    else:
+        for prev, nxt in pairs:
+            text = f"Put the {nxt.label} {_words(side)} the {prev.label}."
+            step = Step(text, "put_near", (nxt.label, prev.label, side))
+            draft.add(step, _line_clause(pred, prev, nxt))
+    for prev, nxt in pairs:
         draft.goal.append(_line_clause(pred, prev, nxt))
     draft.outcome.append(f"{the(objs)} stand in a row" + (", left to right" if side == "right"
                                                           else ""))  # fmt: skip
-    draft.moved |= {o.name for o in objs[1:]}
-    draft.anchors.add(objs[0].name)
+    anchor = objs[-1] if backwards else objs[0]
+    draft.moved |= {o.name for o in objs if o is not anchor}
+    draft.anchors.add(anchor.name)
+
+
+def _opposite(side: str) -> str:
+    return {"right": "left", "left": "right", "front": "behind", "behind": "front"}[side]
+
+
+def _room(o: ObjectView, side: str, row: list[ObjectView], scene: Scene) -> float:
+    """Clear table from `o` towards `side`: to the nearest object not in the row (within a
+    band as wide as a block) or the edge of the workspace."""
+    sign = -1.0 if side in ("left", "behind") else 1.0
+    axis = scene.right if side in ("left", "right") else scene.front
+    across = scene.front if side in ("left", "right") else scene.right
+
+    def along(v: ObjectView) -> float:
+        return sign * (v.position[0] * axis[0] + v.position[1] * axis[1])
+
+    def side_off(v: ObjectView) -> float:
+        return v.position[0] * across[0] + v.position[1] * across[1]
+
+    names = {r.name for r in row}
+    x0, y0, x1, y1 = scene.bounds
+    limit = max(sign * (x * axis[0] + y * axis[1]) for x in (x0, x1) for y in (y0, y1))
+    ahead = [
+        along(v) - _size(v) / 2
+        for v in scene.obs.objects
+        if v.name not in names and along(v) > along(o) and abs(side_off(v) - side_off(o)) < 0.1
+    ]
+    return min([limit, *ahead]) - along(o)
 
 
 def _line_clause(pred: str, prev: ObjectView, nxt: ObjectView) -> dict[str, Any]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -95,6 +96,28 @@ class Entry:
         ys = [abs(py) + ln / 2 for _, py, _, _, ln, _ in d["parts"]]
         return (2 * max(xs), 2 * max(ys))
 
+    @property
+    def volume_m3(self) -> float:
+        """Nominal volume from the catalog's dimensions (what 'the biggest' compares)."""
+        d = self.dims
+        if self.shape in ("box", "tray"):
+            x, y, z = d["size"]
+            return float(x * y * z)
+        if self.shape == "prism":
+            n, r = d["sides"], d["radius"]
+            return float(0.5 * n * r * r * math.sin(2 * math.pi / n) * d["height"])
+        if self.shape in ("cylinder", "bowl", "plate"):
+            return float(math.pi * d["radius"] ** 2 * d["height"])
+        if self.shape == "sphere":
+            return float(4 / 3 * math.pi * d["radius"] ** 3)
+        if self.shape == "ellipsoid":
+            a, b, c = d["size"]
+            return float(4 / 3 * math.pi * a * b * c)
+        if self.shape == "capsule":
+            r = d["radius"]
+            return float(math.pi * r * r * d["length"] + 4 / 3 * math.pi * r**3)
+        return float(sum(w * ln * h for _, _, _, w, ln, h in d.get("parts", ())))
+
     def attributes(self) -> dict[str, Any]:
         a: dict[str, Any] = {"container": self.container, "shape": self.shape}
         a["tags"] = self.tags
@@ -109,6 +132,7 @@ class Entry:
         if self.symmetric is not None:
             a["symmetric"] = self.symmetric
         a["size_m"] = round(max(self.footprint_m), 3)
+        a["volume_m3"] = self.volume_m3
         return a
 
 

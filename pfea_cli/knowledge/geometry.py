@@ -180,7 +180,12 @@ def on_table(obj: ObjectView, others: Sequence[ObjectView]) -> bool:
 
 
 def volume(view: ObjectView) -> float:
-    """Footprint area times height, from the bounding box: what 'largest' compares."""
+    """What 'largest' compares: the catalog's nominal volume when the object is known, else
+    footprint area times height from the bounding box (a strawberry's box is its size plus
+    the simulator's margins, as big as an apple's)."""
+    known = view.attributes.get("volume_m3")
+    if known:
+        return float(known)
     (x0, y0, z0), (x1, y1, z1) = view.aabb_min, view.aabb_max
     return max(x1 - x0, 0.0) * max(y1 - y0, 0.0) * max(z1 - z0, 0.0)
 

@@ -137,7 +137,9 @@ def _refuse_non_commands(toks: list[Token]) -> None:
                       "'put the apple on the plate'")  # fmt: skip
     if head.kind == "UNSUP" or (head.kind == "TAG" and head.text in UNSUPPORTED_VERBS):
         _use(toks)
-        raise Unclear(f"I can't {head.text} things; I can put them in, on or next to others, "
+        said = " ".join(t.text for t in toks[toks.index(head) :] if t.kind != "PUNCT")
+        said = said if len(said) <= 60 else said[:57] + "..."
+        raise Unclear(f"I can't {said}; I can put things in, on or next to others, "
                       "stack them, or line them up", (head.text,))  # fmt: skip
 
 
@@ -157,7 +159,40 @@ def _with_objects(action: Action, ref: Ref) -> Action:
 
     if isinstance(action, Keep):
         return Keep(ref, action.text)
+    if isinstance(action, Place):
+        return replace(action, objects=ref, dest=_analogous_dest(action, ref))
     return replace(action, objects=ref)
+
+
+def _colors_of(ref: Ref) -> set[str]:
+    from pfea_cli.knowledge.catalog import catalog
+
+    out = set(ref.colors)
+    for group in ref.names:
+        colours = {catalog()[n].color for n in group if n in catalog()}
+        if len(colours) == 1:
+            out |= colours
+    return out
+
+
+def _analogous_dest(action: Place, ref: Ref) -> tuple[Ref, ...]:
+    """'put the green block in the green bowl, then do the same for the blue one': the same
+    kind of move, so the colour the object and its destination shared changes in both."""
+    from pfea_cli.language.lexicon import lexicon
+
+    if len(action.dest) != 1 or not ref.colors or ref.names:
+        return action.dest
+    dest = action.dest[0]
+    shared = _colors_of(action.objects) & _colors_of(dest)
+    if not shared or not dest.name_words:
+        return action.dest
+    head = dest.name_words[-1].split()[-1]
+    entry = lexicon().get(head)
+    if entry is None or entry.kind != "NAME":
+        return action.dest
+    new = Ref(words=f"the {ref.colors[0]} {head}", names=(entry.value,), name_words=(head,),
+              colors=ref.colors)  # fmt: skip
+    return (new,)
 
 
 def _verbless(toks: list[Token], ctx: Context) -> list[Action]:

@@ -134,7 +134,7 @@ def corpus_run(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("corpus")
     (root / "tuned").mkdir()
     (root / "heldout").mkdir()
-    tuned = Path(__file__).parent / "corpus" / "tuned" / "scene04.toml"
+    tuned = Path(__file__).parents[1] / "corpus" / "tuned" / "scene04.toml"
     keep = {"c04-005", "c04-011", "c04-016", "c04-002"}
     tasks = [t for t in tuned.read_text().split("[[task]]") if any(f'"{k}"' in t for k in keep)]
     (root / "tuned" / "scene04.toml").write_text("".join("[[task]]" + t for t in tasks))
