@@ -223,7 +223,8 @@ def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
         return chosen[: ref.count or 1]
     if ref.count is not None:
         if len(chosen) < ref.count:
-            raise Refusal(f"I see only {len(chosen)} {ref.words.split()[-1]}, not {ref.count}")
+            said = ref.words.removeprefix("the ")
+            raise Refusal(f"I see only {len(chosen)} of the {said} you mean, not {ref.count}")
         return sorted(chosen, key=lambda o: o.name)[: ref.count]
     if ref.ordinal is not None:
         if len(chosen) != 1:

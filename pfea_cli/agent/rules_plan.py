@@ -127,7 +127,8 @@ def _is_choice(p: Place) -> bool:
 def _refuse_location(p: Place, scene: Scene) -> None:
     holders = [o for o in scene.obs.objects if o.is_container]
     can = " or ".join(f"{'on' if o.category == 'plate' else 'in'} the {o.label}" for o in holders)
-    where = f"{LOCATION_WORDS.get(p.relation, p.relation.replace('_', ' '))} the {p.location}"
+    place = p.location if p.location.split()[0] in ("my", "your", "the") else f"the {p.location}"
+    where = f"{LOCATION_WORDS.get(p.relation, p.relation.replace('_', ' '))} {place}"
     try:
         what = the(resolve(p.objects, scene))
     except Refusal:

@@ -198,6 +198,7 @@ def _analogous_dest(action: Place, ref: Ref) -> tuple[Ref, ...]:
 def _verbless(toks: list[Token], ctx: Context) -> list[Action]:
     """'and the blocks in the box', 'then the cookie', 'the hammer goes in the box' (the verb
     after its subject is read in _place), or a bare mention ('the clip and the eraser, ...')."""
+    _unknown_verb(toks)
     di = dest_index(toks)
     if di is not None:
         if ctx.verb_kind == "stack":
@@ -214,6 +215,21 @@ def _verbless(toks: list[Token], ctx: Context) -> list[Action]:
 
 
 _PARTICLES = frozenset({"out", "away", "up", "down", "back", "off"})
+
+
+def _unknown_verb(toks: list[Token]) -> None:
+    """'swap the apple and the pear', 'bin the banana': a clause that opens with a word used as
+    a verb pfea doesn't know is refused by that word, not read as a list of objects."""
+    content = [k for k, t in enumerate(toks) if not t.function]
+    if len(content) < 2:
+        return
+    first = toks[content[0]]
+    after = toks[content[0] + 1 : content[1] + 1]
+    article = bool(after) and after[0].kind == "DET"
+    if first.kind == "WORD" or (first.kind in ("NAME", "CAT") and article):
+        _use(toks)
+        raise Unclear(f"I don't know how to {first.text} things; I can put them in, on or next "
+                      "to others, stack them, or line them up", (first.text,))  # fmt: skip
 
 
 def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:

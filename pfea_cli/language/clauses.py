@@ -9,6 +9,8 @@ from dataclasses import dataclass, field
 from pfea_cli.language.tokens import SENTENCE_END, Token
 
 _DEST_HEADS = frozenset({"NAME", "CAT", "GEN", "COLOR", "LOC", "LETTER", "REST"})
+_DEST_ADJECTIVES = frozenset({"MATCH", "MISMATCH", "COLOR", "SIZE", "SUP", "POS", "SHAPE", "TAG"})
+"""Words before a destination's noun ('their matching bowls', 'the big red plate')."""
 
 
 @dataclass
@@ -62,7 +64,7 @@ def dest_index(toks: list[Token]) -> int | None:
             if t.value == "in" and k > 0:  # 'put the wrench in too': in what was said before
                 return k
             continue
-        head = after[0]
+        head = next((u for u in after if u.kind not in _DEST_ADJECTIVES), after[0])
         if head.kind in _DEST_HEADS or head.kind in ("QUANT", "SUP", "SIZE", "POS"):
             return k
         if head.text in ("it", "them", "there", "one"):

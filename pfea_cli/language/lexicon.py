@@ -53,7 +53,7 @@ VERBS: dict[str, tuple[str, ...]] = {
         "tidy", "tidy up", "tidy away", "put away", "clean up", "clear", "clear up", "organize",
         "sort", "sort out", "leave", "keep", "deposit", "shift", "slide", "carry", "take", "goes",
         "go", "belongs", "belong", "arrange", "position", "relocate", "park", "hand", "give",
-        "fetch", "collect", "gather", "pile", "put back",
+        "fetch", "collect", "gather", "pile", "put back", "stash", "stick", "plonk", "slip",
     ),
     "pick": ("pick up", "pick", "grab", "lift", "grasp", "hold", "take", "pick out"),
     "stack": (
@@ -242,6 +242,27 @@ class Entry:
     value: Any = None
 
 
+def _verb_forms(verb: str) -> tuple[str, ...]:
+    """'put' -> 'putting'; 'place' -> 'placing', 'placed'; 'pick up' -> 'picking up', 'picked
+    up': the forms 'would you mind putting ...' and 'I'd like the apple placed ...' use."""
+    first, _, rest = verb.partition(" ")
+    tail = f" {rest}" if rest else ""
+    if first in ("put", "set", "get", "cut"):
+        return (first + first[-1] + "ing" + tail,)
+    if first.endswith("e") and first not in ("see",):
+        return (first[:-1] + "ing" + tail, first + "d" + tail)
+    if (
+        len(first) >= 3
+        and first[-1] in "pgtb"
+        and first[-2] in "aeiou"
+        and first[-3] not in "aeiou"
+    ):
+        return (first + first[-1] + "ing" + tail, first + first[-1] + "ed" + tail)
+    if first in ("go", "goes", "take", "make", "build", "hold", "bring", "throw", "lay", "give"):
+        return ()
+    return (first + "ing" + tail, first + "ed" + tail)
+
+
 def _plural(word: str) -> tuple[str, ...]:
     if word.endswith(("s", "x", "ch", "sh")):
         return (word + "es",)
@@ -409,9 +430,10 @@ def lexicon() -> dict[str, Entry]:
     add(("color", "colors", "colored"), "COLORWORD")
     for kind, verbs in VERBS.items():
         for v in verbs:
-            prev = lex.get(v)
-            kinds = (prev.value if prev and prev.kind == "VERB" else ()) + (kind,)
-            lex[v] = Entry("VERB", kinds)
+            for form in (v, *_verb_forms(v)):
+                prev = lex.get(form)
+                kinds = (prev.value if prev and prev.kind == "VERB" else ()) + (kind,)
+                lex[form] = Entry("VERB", kinds)
     for word, (qty, direction) in {**SIZE_ADJ}.items():
         lex[word] = Entry("SIZE", (qty, direction))
     for word, pos in POSITION_ADJ.items():
@@ -443,8 +465,10 @@ def lexicon() -> dict[str, Entry]:
         lex[word] = Entry("COLOR", c)
     for phrase, tag in tag_phrases().items():
         lex[phrase] = Entry("TAG", tag)
+    category_words = {w for words in CATEGORY_NOUNS.values() for w in words} - _CONTAINER_HEADS
     for phrase, names in _object_phrases().items():
-        lex[phrase] = Entry("NAME", frozenset(names))
+        if phrase not in category_words:  # 'cubes' are the blocks, not just the square one
+            lex[phrase] = Entry("NAME", frozenset(names))
     for head, names in _head_nouns().items():
         current = lex.get(head)
         if current is None or current.kind in ("NAME", "CAT", "LOC", "WORD"):

@@ -106,7 +106,15 @@ def _joins(p: Piece, prev: Piece, prev_tokens: list[Token]) -> bool:
         return True
     if p.sep == "then" or actions.says_too(p.tokens):
         return False
+    if _in_exception(prev_tokens):
+        return True  # '... except for the banana and the apple'
     return not prev.has_dest or actions.is_keep_clause(prev_tokens)
+
+
+def _in_exception(toks: list[Token]) -> bool:
+    """The clause so far ends in an exception list ('except for the banana')."""
+    last = next((k for k in range(len(toks) - 1, -1, -1) if toks[k].kind == "EXCEPT"), None)
+    return last is not None and not any(t.kind in ("REL", "VERB") for t in toks[last + 1 :])
 
 
 def _finish(out: list[Action], ctx: actions.Context) -> list[Action]:

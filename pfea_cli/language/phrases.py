@@ -64,6 +64,7 @@ def letter_names() -> dict[str, str]:
 def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
     """The description these tokens give, or None when they name nothing. Reads coordination
     ('X and Y'), alternatives ('X or Y'), exclusions ('except Z') and a nearest-reference."""
+    several = _coordinated(toks)
     toks = [t for t in toks if not t.used]  # read by another rule already
     if not toks:
         return None
@@ -86,7 +87,8 @@ def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
     _read(toks, acc, pronouns)
     if not _names_anything(acc):
         return None
-    return _ref(acc, toks)
+    ref = _ref(acc, toks)
+    return ref.with_(plural=True) if several else ref
 
 
 def _share_head(refs: list[Ref]) -> list[Ref]:
@@ -143,6 +145,12 @@ def _names_anything(acc: _Acc) -> bool:
         or acc.pronoun or acc.not_tags or acc.not_categories or acc.symmetric is not None
         or acc.sides is not None or acc.superlative or acc.letter_before or acc.letter_after
     )  # fmt: skip
+
+
+def _coordinated(toks: list[Token]) -> bool:
+    """'the red one and the green one': two heads joined by 'and' are several objects."""
+    heads = [t for t in toks if t.kind in ("NAME", "CAT", "GEN", "LETTER", "REST")]
+    return len(heads) > 1 and any(t.is_("CONJ", "and") or t.is_("PUNCT", ",") for t in toks)
 
 
 def _ref(acc: _Acc, toks: list[Token]) -> Ref:
@@ -205,7 +213,7 @@ def _step(toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int:
         return _mark(acc, k, 2, toks, letter_before=nxt.value)
     if t.text in ("after",) and nxt is not None and nxt.kind == "LETTER":
         return _mark(acc, k, 2, toks, letter_after=nxt.value)
-    if kind == "REL" and t.value in ("on", "in") and nxt is not None:
+    if kind == "REL" and t.value in ("on", "in", "out_of") and nxt is not None:
         return _location(toks, k, acc)
     return _word(t, toks, k, acc, pronouns)
 
@@ -245,6 +253,11 @@ def _location(toks: list[Token], k: int, acc: _Acc) -> int:
         for t in toks[k : j + 1]:
             t.used = True
         acc.location = "table"
+        return j + 1
+    if j < len(toks) and toks[j].kind == "POS" and toks[k].value == "on":
+        for t in toks[k : j + 1]:  # 'the one on the left', 'the thing on the right'
+            t.used = True
+        acc.superlative = toks[j].value
         return j + 1
     return k + 1
 

@@ -201,6 +201,12 @@ def read_match(dest: list[Token], ref: Ref) -> Ref:
     """'the bowl of the same colour', 'a bowl that doesn't match its colour', 'bowls so that
     none of them ends up in its own colour': pair objects with containers by colour."""
     kinds = {t.kind for t in dest} | {"MATCH" for t in dest if "same" in t.text.split()}
+    texts = [t.text for t in dest]
+    by_colour = any(a in ("by", "according to") and b in ("color", "colors")
+                    for a, b in zip(texts, texts[1:]))  # fmt: skip
+    matching = any(t.text in ("matching", "corresponding", "their own", "its own") for t in dest)
+    if by_colour or (matching and "MISMATCH" not in kinds):
+        kinds |= {"COLORWORD", "MATCH"}  # 'into the bowls by colour', 'in their matching bowls'
     if "COLORWORD" not in kinds or not kinds & {"MATCH", "MISMATCH"}:
         return ref
     negated = any(t.kind == "NEG" or t.text in ("none", "no") for t in dest)

@@ -35,6 +35,7 @@ DIGITS = {"1": "one", "2": "two", "3": "three", "4": "four", "5": "five", "6": "
 PUNCT = {",": ",", ".": ".", "!": ".", "?": "?", ";": ".", ":": ",", "—": ",", "–": ","}
 SENTENCE_END = frozenset({".", "?"})
 _WORD = re.compile(r"[a-z0-9]+(?:'[a-z]+)?|[,.!?;:—–]")
+_CASED = re.compile(r"[A-Za-z0-9]+(?:'[A-Za-z]+)?|[,.!?;:—–]")
 
 
 @dataclass
@@ -94,8 +95,21 @@ def _typo(word: str) -> str | None:
     return hits.pop() if len(hits) == 1 else None
 
 
+def _capital_letters(text: str) -> set[int]:
+    """Word positions of a capital 'A' that is not a sentence's first word ('put A in the box')."""
+    out: set[int] = set()
+    start = True
+    for k, w in enumerate(_CASED.findall(text.replace("-", " "))):
+        if w == "A" and not start:
+            out.add(k)
+        start = w in (".", "!", "?", ";")
+    return out
+
+
 def tokenize(text: str) -> list[Token]:
     words = normalise(text)
+    same = len(words) == len(_CASED.findall(text.replace("-", " ")))
+    capitals = _capital_letters(text) if same else set()
     lex = lexicon()
     longest = max_phrase_words()
     out: list[Token] = []
@@ -104,6 +118,10 @@ def tokenize(text: str) -> list[Token]:
         w = words[i]
         if w in (",", ".", "?"):
             out.append(Token(w, "PUNCT", w, len(out)))
+            i += 1
+            continue
+        if i in capitals:
+            out.append(Token("a", "LETTER", "A", len(out)))
             i += 1
             continue
         for n in range(min(longest, len(words) - i), 0, -1):
