@@ -6,13 +6,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from pfea_cli.language import keeping, stacking
+from pfea_cli.language import keeping, refusals, stacking
 from pfea_cli.language.clauses import dest_index
 from pfea_cli.language.frames import Action, Keep, LineUp, Pick, Place, Ref, Stack, Unclear
 from pfea_cli.language.lexicon import (
     DOABLE_RELATIONS,
     TABLE_WORDS,
-    UNSUPPORTED_VERBS,
 )
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
@@ -93,7 +92,7 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     if lead is not None and lead.text == "but" and any(t.kind == "VERB" for t in toks):
         lead.used = True  # '..., but leave the cup where it is'
     toks = keeping.corrected(toks)
-    _refuse_non_commands(toks)
+    refusals.non_command(toks)
     keep = keeping.negated_keep(toks)
     if keep is not None:
         return _done(ctx, keep)
@@ -125,22 +124,6 @@ def _done(ctx: Context, action: Action) -> list[Action]:
     elif isinstance(action, Pick):
         ctx.verb_kind = ctx.verb_kind or "place"
     return [action]
-
-
-def _refuse_non_commands(toks: list[Token]) -> None:
-    head = next((t for t in toks if not t.function and t.kind != "NEG"), None)
-    if head is None:
-        return
-    if head.kind == "QUESTION":
-        _use(toks)
-        raise Unclear("I can't answer questions; I can move things: say for example "
-                      "'put the apple on the plate'")  # fmt: skip
-    if head.kind == "UNSUP" or (head.kind == "TAG" and head.text in UNSUPPORTED_VERBS):
-        _use(toks)
-        said = " ".join(t.text for t in toks[toks.index(head) :] if t.kind != "PUNCT")
-        said = said if len(said) <= 60 else said[:57] + "..."
-        raise Unclear(f"I can't {said}; I can put things in, on or next to others, "
-                      "stack them, or line them up", (head.text,))  # fmt: skip
 
 
 def _repeat(toks: list[Token], at: int, ctx: Context) -> list[Action]:
@@ -198,7 +181,7 @@ def _analogous_dest(action: Place, ref: Ref) -> tuple[Ref, ...]:
 def _verbless(toks: list[Token], ctx: Context) -> list[Action]:
     """'and the blocks in the box', 'then the cookie', 'the hammer goes in the box' (the verb
     after its subject is read in _place), or a bare mention ('the clip and the eraser, ...')."""
-    _unknown_verb(toks)
+    refusals.unknown_verb(toks)
     di = dest_index(toks)
     if di is not None:
         if ctx.verb_kind == "stack":
@@ -215,21 +198,6 @@ def _verbless(toks: list[Token], ctx: Context) -> list[Action]:
 
 
 _PARTICLES = frozenset({"out", "away", "up", "down", "back", "off"})
-
-
-def _unknown_verb(toks: list[Token]) -> None:
-    """'swap the apple and the pear', 'bin the banana': a clause that opens with a word used as
-    a verb pfea doesn't know is refused by that word, not read as a list of objects."""
-    content = [k for k, t in enumerate(toks) if not t.function]
-    if len(content) < 2:
-        return
-    first = toks[content[0]]
-    after = toks[content[0] + 1 : content[1] + 1]
-    article = bool(after) and after[0].kind == "DET"
-    if first.kind == "WORD" or (first.kind in ("NAME", "CAT") and article):
-        _use(toks)
-        raise Unclear(f"I don't know how to {first.text} things; I can put them in, on or next "
-                      "to others, stack them, or line them up", (first.text,))  # fmt: skip
 
 
 def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:

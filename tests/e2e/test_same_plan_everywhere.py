@@ -98,7 +98,9 @@ def _by_daemon(text: str, tmp_path) -> Plan:
     session = open_session(cfg, 4, 0)
     rec = Recorder(session.loop.brain)
     session.loop.brain = rec
-    daemon = Daemon(cfg, _Quiet(), whisper("tiny.en"), piper(), WavSink(tmp_path / "s.wav"), session)
+    daemon = Daemon(
+        cfg, _Quiet(), whisper("tiny.en"), piper(), WavSink(tmp_path / "s.wav"), session
+    )
     import threading
 
     runner = threading.Thread(target=daemon.run, daemon=True)

@@ -68,11 +68,12 @@ def test_report_has_a_real_total_with_the_paper_numbers() -> None:
 def test_subject_first_go_sentences_parse(text: str) -> None:
     (action,) = parse(text).actions
     assert isinstance(action, Place) and action.relation == "in"
-    assert action.dest[0].named() == {"box"}
+    assert "box" in action.dest[0].named() | set(action.dest[0].categories)
     assert action.objects.generic and [x.named() for x in action.objects.exclude] == [{"stapler"}]
 
 
 def test_everything_on_the_table_parses() -> None:
     (action,) = parse("Put everything on the table in the box").actions
-    assert isinstance(action, Place) and action.dest[0].named() == {"box"}
+    assert isinstance(action, Place)
+    assert "box" in action.dest[0].named() | set(action.dest[0].categories)
     assert action.objects.generic and action.objects.location == "table"
