@@ -144,7 +144,10 @@ class Plan:
     choices: tuple[str, ...] = ()
     """When `message` asks "which X?": the labels of the candidates, best first."""
     ambiguous: str = ""
-    """The phrase that fits several objects ('the plate')."""
+    """The phrase that fits several objects ('the plate'), or that the answer to `message`
+    replaces ('it'); '' when the answer completes the instruction ('in the box')."""
+    asks: bool = False
+    """`message` is a question: the answer (with `choices`, one of them) lets pfea go on."""
 
     @property
     def refused(self) -> bool:

@@ -203,7 +203,7 @@ class AgentLoop:
             run.goal, run.outcome = plan.goal, plan.expected_outcome
         attempt = Attempt(plan)
         result.attempts.append(attempt)
-        if not plan.steps and plan.choices and self.ask is not None:
+        if not plan.steps and (plan.asks or plan.choices) and self.ask is not None:
             clarified = self._clarify(run.instruction, plan)
             if clarified is None:
                 return self._finish(result, "Cancelled; nothing moved.")
@@ -275,6 +275,11 @@ class AgentLoop:
         answer = self.ask(plan.message[:1].upper() + plan.message[1:]) if self.ask else None
         if not answer:
             return None
+        if not plan.choices:  # 'where should I put the apple?' - 'in the box'
+            kind, rest = dialog.read_answer(answer)
+            if kind != "other" or not rest:
+                return None
+            return dialog.fill_slot(instruction, plan.ambiguous, rest)
         choice = dialog.pick_choice(answer, plan.choices)
         if choice is None:
             self.report(f"I still don't know which one you mean by '{answer}'; nothing moved.")

@@ -7,7 +7,6 @@ user and the camera see, not the simulator's bookkeeping.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -23,11 +22,15 @@ _CATEGORY_WORDS = {w for words in CATEGORY_NOUNS.values() for w in words}
 class Refusal(Exception):
     """Nothing moves: say `message` (a question when `choices` are given)."""
 
-    def __init__(self, message: str, choices: tuple[str, ...] = (), phrase: str = "") -> None:
+    def __init__(
+        self, message: str, choices: tuple[str, ...] = (), phrase: str = "", asks: bool = False
+    ) -> None:
         super().__init__(message)
         self.choices = choices
         """Labels of the candidates, best first, for 'which X?'."""
         self.phrase = phrase
+        self.asks = asks
+        """A question whose answer completes the instruction ('where should I put it?')."""
 
 
 @dataclass
@@ -215,11 +218,16 @@ def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
     if ref.nearest is not None:
         anchor = resolve(ref.nearest.with_(plural=False), scene, list(scene.obs.objects))[0]
         chosen = [o for o in chosen if o.name != anchor.name]
-        chosen.sort(key=lambda o: math.dist(o.position[:2], anchor.position[:2]))
+        gap = lambda o: geometry.footprint_gap(o, anchor)  # noqa: E731 - what looks nearest
+        chosen.sort(key=gap)
+        _clear_winner(chosen, gap, ref.count or 1, CLOSE_CALL_M, ref)
         return chosen[: ref.count or 1]
     if ref.superlative is not None:
-        key = measure(ref.superlative[0], scene)
-        chosen = sorted(chosen, key=key, reverse=ref.superlative[1] == "max")
+        quantity, end = ref.superlative
+        key = measure(quantity, scene)
+        chosen = sorted(chosen, key=key, reverse=end == "max")
+        margin = CLOSE_CALL_M if quantity in ("left", "right", "front") else 0.0
+        _clear_winner(chosen, key, ref.count or 1, margin, ref)
         return chosen[: ref.count or 1]
     if ref.count is not None:
         if len(chosen) < ref.count:
@@ -236,6 +244,21 @@ def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
         labels = tuple(o.label for o in chosen)
         raise Refusal(_which(ref.words, labels, chosen), labels, ref.words)
     return chosen
+
+
+CLOSE_CALL_M = 0.02
+"""Two objects whose distance or position differ by less than this are too close to call:
+pfea asks which one rather than guess."""
+
+
+def _clear_winner(
+    ranked: list[ObjectView], key: Callable[[ObjectView], float], n: int, margin: float, ref: Ref
+) -> None:
+    if margin <= 0 or len(ranked) <= n:
+        return
+    if abs(key(ranked[n - 1]) - key(ranked[n])) < margin:
+        labels = tuple(o.label for o in ranked[: n + 1])
+        raise Refusal(_which(ref.words, labels, ranked[: n + 1]), labels, ref.words)
 
 
 def measure(quantity: str, scene: Scene) -> Callable[[ObjectView], float]:

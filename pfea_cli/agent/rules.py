@@ -35,13 +35,15 @@ class RulesBrain:
         try:
             cmd = parse(instruction)
         except Unclear as exc:
-            return Plan(steps=(), expected_outcome="", message=str(exc))
+            slot = exc.slot if exc.slot is not None else ""
+            return Plan(steps=(), expected_outcome="", message=str(exc), ambiguous=slot,
+                        asks=exc.slot is not None)  # fmt: skip
         scene = Scene(obs, right=self.view.right, front=self.view.front)
         try:
             draft = plan_command(cmd, scene)
         except Refusal as exc:
-            return Plan(steps=(), expected_outcome="", message=str(exc),
-                        choices=exc.choices, ambiguous=exc.phrase)  # fmt: skip
+            return Plan(steps=(), expected_outcome="", message=str(exc), choices=exc.choices,
+                        ambiguous=exc.phrase, asks=exc.asks or bool(exc.choices))  # fmt: skip
         return self._finish(draft, obs)
 
     def _finish(self, draft: Draft, obs: Observation) -> Plan:

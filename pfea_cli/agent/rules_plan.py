@@ -63,7 +63,7 @@ def plan_command(cmd: Command, scene: Scene) -> Draft:
         scene.taken = set(draft.moved)
     for _pick, objs in draft.picked:
         if not {o.name for o in objs} <= draft.moved:
-            raise Refusal(f"where should I put {the(objs)}? Say for example 'in the box'")
+            raise Refusal(f"where should I put {the(objs)}?", asks=True)
     _stay_put(keeps, scene, draft)
     return draft
 
@@ -98,7 +98,7 @@ def _place(p: Place, scene: Scene, draft: Draft) -> None:
     ref = p.objects.with_(plural=True, count=None) if p.per_dest is not None else p.objects
     objs = [o for o in resolve(ref, scene) if o.name not in draft.moved or p.objects.names]
     if not objs:
-        raise Refusal(f"I have already moved {p.objects.words or 'those'} in this instruction")
+        return  # 'clear the table, everything goes into the box': said twice, done once
     if p.objects.quantity in ("some", "half") and not p.objects.rest:
         scene.rest_of = list(objs)  # 'some of the fruits here and the rest there'
         objs = sorted(objs, key=_size)[: max(1, len(objs) // 2)]
@@ -161,7 +161,7 @@ def _default_dest(objs: list[ObjectView], scene: Scene) -> ObjectView:
             return want[0]
     if len(conts) == 1:
         return conts[0]
-    raise Refusal(f"where should I put {the(objs)}? Say for example 'into the box'")
+    raise Refusal(f"where should I put {the(objs)}?", asks=True)
 
 
 def _step_text(o: ObjectView, dest: ObjectView) -> str:

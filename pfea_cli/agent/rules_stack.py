@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from pfea_cli.agent.resolve import Refusal, Scene, resolve, resolve_dest, supports, the
+from pfea_cli.knowledge import geometry
 from pfea_cli.language.frames import LineUp, Ref, Stack
 from pfea_cli.messages import ObjectView, Step
 
@@ -79,8 +80,8 @@ def _ordered(objs: list[ObjectView], s: Stack, scene: Scene) -> list[ObjectView]
         ranked = sorted(objs, key=lambda o: _value(o, key))
         if order[1] == "desc":
             ranked.reverse()
-    else:
-        ranked = sorted(objs, key=_size, reverse=True)  # widest at the bottom stands best
+    else:  # widest (then heaviest) at the bottom stands best
+        ranked = sorted(objs, key=lambda o: (_size(o), geometry.volume(o)), reverse=True)
     top = _one(s.top, scene, objs) if s.top is not None else None
     bottom = _one(s.bottom, scene, objs) if s.bottom is not None else None
     if top is not None and ranked[-1] is not top and order is not None and ranked[0] is top:

@@ -3,9 +3,10 @@
 A selector is a name, or comma-joined terms that narrow the scene one after the other (AND):
 `category:fruit`, `color:red`, `all` (every object but containers and fixtures), `most:sides`,
 `fewest:sides`, `leftmost`, `rightmost`, `frontmost`, `backmost` (as the user sees the table,
-see geometry.View), `largest`, `smallest` (footprint area x height), `nearest:NAME` (closest
-centre to that object). A list of selectors is their union. The goal checker resolves them on
-the starting layout when it has one ("the leftmost block" is the one that was leftmost).
+see geometry.View), `largest`, `smallest` (the catalog's volume, else footprint area x height),
+`nearest:NAME` (the smallest gap between the outlines). A list of selectors is their union.
+The goal checker resolves them on the starting layout when it has one ("the leftmost block" is
+the one that was leftmost).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from pfea_cli.knowledge.catalog import catalog
-from pfea_cli.knowledge.geometry import DEFAULT_VIEW, View, centre, volume
+from pfea_cli.knowledge.geometry import DEFAULT_VIEW, View, centre, footprint_gap, volume
 from pfea_cli.messages import ObjectView
 
 POSITIONAL = {
@@ -91,9 +92,9 @@ def _narrow(
         ref = next((v for v in state if v.name == val), None)
         if ref is None:
             raise GoalError(f"goal names '{val}', which is not in the scene")
-        rx, ry = centre(ref)
         others = [v for v in views if v.name != val]
-        return _best(others, lambda v: (centre(v)[0] - rx) ** 2 + (centre(v)[1] - ry) ** 2, min)
+        # Nearest as people judge it: the smallest gap between the two outlines.
+        return _best(others, lambda v: footprint_gap(v, ref), min)
     if ":" not in term:
         found = [v for v in views if v.name == term]
         if not found and not any(v.name == term for v in state):

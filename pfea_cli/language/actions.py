@@ -268,6 +268,9 @@ def _objects(obj_toks: list[Token], ctx: Context, verb: Token | None) -> Ref:
         raise Unclear(f"what should I {what}? Say which objects, e.g. 'the apple'")
     if ref.pronoun:
         ref = _antecedent(ref, ctx)
+    if ref.ordinal is not None and ref.generic and not ref.categories and ctx.objects:
+        # 'two blocks on the plate and the third one in the box': the one left of those
+        ref = ref.with_(categories=ctx.objects.categories, rest=True)
     return ref
 
 
@@ -277,7 +280,7 @@ def _antecedent(ref: Ref, ctx: Context) -> Ref:
             m.taken = True
             return m.ref
     if ctx.objects is None:
-        raise Unclear("put what? I don't know what 'it' means here; name the object")
+        raise Unclear("Which object do you mean by 'it'?", slot="it")
     return ctx.objects
 
 
@@ -312,8 +315,8 @@ def _destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> A
             exclude=objects.exclude + tuple(x for r in moved for x in r.exclude)
         )
         refs = tuple(r.with_(exclude=()) for r in refs)
-    if relation == "between" and len(refs) == 1 and refs[0].plural:
-        spread = True
+    if relation == "between" and (len(refs) == 1 and refs[0].plural or objects.plural):
+        spread = True  # 'split the blocks between the plate and the box'
     return Place(objects, relation, refs, per_dest=per_dest, spread=spread, text=text)
 
 

@@ -95,3 +95,14 @@ def substitute_choice(instruction: str, phrase: str, choice: str) -> str:
         return f"{instruction} (the {choice})"
     m = matches[-1]
     return f"{instruction[: m.start()]}the {choice}{instruction[m.end() :]}"
+
+
+def fill_slot(instruction: str, slot: str, answer: str) -> str:
+    """The instruction completed by an answer: `slot` ('it') replaced by it, or the answer
+    added at the end when there is no slot ('put the apple' + 'in the box')."""
+    answer = answer.strip().rstrip(".!")
+    if slot:
+        m = list(re.finditer(rf"\b{re.escape(slot)}\b", instruction, re.I))
+        if m:
+            return f"{instruction[: m[0].start()]}{answer}{instruction[m[0].end() :]}"
+    return f"{instruction.rstrip(' .!?')} {answer}"

@@ -175,6 +175,9 @@ def _short(v: object) -> str:
 class Unclear(ValueError):
     """The instruction is not understood; the message names the words and what pfea can do."""
 
-    def __init__(self, message: str, words: tuple[str, ...] = ()) -> None:
+    def __init__(self, message: str, words: tuple[str, ...] = (), slot: str | None = None) -> None:
         super().__init__(message)
         self.words = words
+        self.slot = slot
+        """When the message is a question: the words its answer replaces ('it'), or '' when
+        the answer completes the instruction ('where should I put it?' - 'in the box')."""

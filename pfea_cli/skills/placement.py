@@ -31,7 +31,7 @@ GAPS_M = (0.05, 0.045, 0.055, 0.04, 0.06)
 """Gaps between the two footprints to try, best first (the skill promises 4-6 cm)."""
 MIN_GAP_M, MAX_GAP_M = 0.035, 0.08
 """Bounds on the footprint gap of a shifted candidate (a round reference curves away)."""
-SHIFTS_M = (0.0, 0.02, -0.02, 0.04, -0.04, 0.06, -0.06)
+SHIFTS_M = (0.0, 0.02, -0.02, 0.04, -0.04, 0.06, -0.06, 0.09, -0.09, 0.12, -0.12)
 """Sideways shifts (across the side's direction) to try when the straight spot is taken."""
 CLEAR_M = 0.025
 """Free space kept between the put-down object's footprint and every other object's; the
