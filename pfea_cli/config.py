@@ -316,8 +316,17 @@ class DaemonSettings:
 class BenchSettings:
     trials: int = 20
     workers: int = 0
-    """Processes; 0: one per CPU core."""
+    """Processes; 0: one per CPU core (with `--executor ray --address`: one per cluster CPU)."""
     out_dir: str = "bench-out"
+    executor: str = "local"
+    """'local' (worker processes here) or 'ray' (Ray actors; the extra pfea-cli[cluster])."""
+    ray_address: str = ""
+    """Ray cluster to join ('auto', or host:port); empty: start a private Ray here."""
+    episode_timeout_s: float = 900.0
+    """An episode running longer than this, seconds, is killed and recorded as an error."""
+    max_concurrent_llm: int = 4
+    """Episodes with an LLM brain running at once (each has at most one API request in
+    flight), so a hosted API's rate limit is not flooded."""
 
 
 @dataclass(frozen=True)

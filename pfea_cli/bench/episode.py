@@ -133,8 +133,14 @@ def planned_ok(task: Task, result: RunResult, initial: tuple[ObjectView, ...]) -
 
 
 def run_episode(
-    cfg: Config, task: Task, trial: int, agent: str, brain: str = "rules", base_seed: int = 0
+    cfg: Config,
+    task: Task,
+    trial: int,
+    agent: str,
+    brain: str = "rules",
+    base_seed: int = 0,
 ) -> dict[str, Any]:
+    """One episode in a newly built world (its record; a crash is a failed record, never raised)."""
     seed = trial_seed(task.id, trial, base_seed)
     record = empty_record(task, trial, agent, seed)
     questions: list[str] = []
@@ -143,7 +149,7 @@ def run_episode(
         questions.append(question)
         return None
 
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.process_time()
     try:
         with make_rig(cfg, task.scene, seed, replace=task.replace) as rig:
             initial = rig.truth()
@@ -172,6 +178,7 @@ def run_episode(
         record["error"] = f"{type(exc).__name__}: {exc}"
         record["traceback"] = traceback.format_exc(limit=5)
     record["wall_s"] = round(time.perf_counter() - t0, 3)
+    record["cpu_s"] = round(time.process_time() - cpu0, 3)
     return record
 
 

@@ -61,8 +61,14 @@ def aggregate(records: list[dict[str, Any]]) -> dict[tuple[str, str], dict[str, 
 
 
 def markdown(
-    records: list[dict[str, Any]], tasks: list[Task], agents: list[str], wall_s: float, command: str
+    records: list[dict[str, Any]],
+    tasks: list[Task],
+    agents: list[str],
+    wall_s: float,
+    command: str,
+    status: str = "",
 ) -> str:
+    """`status`: a line under the command (e.g. that the run is partial and how to resume)."""
     agg = aggregate(records)
     n_trials = max((v["n"] for v in agg.values()), default=0)
     lines = [
@@ -70,6 +76,7 @@ def markdown(
         "",
         f"Command: `{command}`",
         "",
+        *([f"**{status}**", ""] if status else []),
         SCORING,
         "",
     ]
@@ -165,6 +172,12 @@ def _timing(records: list[dict[str, Any]], wall_s: float) -> list[str]:
         "",
     ]
     lines += [f"- {k}: {mean(v):.0f} ms per episode on average" for k, v in sorted(stages.items())]
+    cpu = [r["cpu_s"] for r in records if r.get("cpu_s")]
+    if cpu:
+        lines.append(
+            f"- CPU time in the worker: {mean(cpu):.2f} s per episode on average "
+            "(less sensitive to the machine's load than wall time)"
+        )
     render = [r.get("render_s", 0.0) for r in records if "render_s" in r]
     if render:
         lines.append(
@@ -188,7 +201,10 @@ def _failures(records: list[dict[str, Any]], tasks: list[Task]) -> list[str]:
         asked = "".join(f' — asked: "{_one_line(q)}"' for q in r.get("questions", [])[:1])
         replay = ""
         if task is not None and r["agent"] == "pfea":
-            replay = f" — replay: `pfea run --task {task.id} --seed {r['seed']} {shlex.quote(task.instruction)}`"  # noqa: E501
+            command = r.get("replay") or (
+                f"pfea run --task {task.id} --seed {r['seed']} {shlex.quote(task.instruction)}"
+            )
+            replay = f" — replay: `{command}`"
         lines.append(
             f"- {r['agent']} {r['task']} trial {r['trial']} (seed {r['seed']}): "
             f"{why}{said}{asked}{replay}"
@@ -232,6 +248,7 @@ def write(
     agents: list[str],
     wall_s: float,
     command: str,
+    status: str = "",
 ) -> dict[str, Path]:
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {
@@ -239,11 +256,18 @@ def write(
         "json": out_dir / "trials.json",
         "plot": out_dir / "success.png",
     }
-    paths["report"].write_text(markdown(records, tasks, agents, wall_s, command))
+    paths["report"].write_text(markdown(records, tasks, agents, wall_s, command, status))
     summary = {"parts": part_summary(records, tasks, agents), "false_done": false_done(records)}
     paths["json"].write_text(
         json.dumps(
-            {"command": command, "wall_s": wall_s, "summary": summary, "trials": records}, indent=1
+            {
+                "command": command,
+                "wall_s": wall_s,
+                "status": status or "complete",
+                "summary": summary,
+                "trials": records,
+            },
+            indent=1,
         )
     )
     plot(records, tasks, agents, paths["plot"])

@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from pfea_cli.bench import episode, report
-from pfea_cli.bench.runner import jobs_for, run_jobs
+from pfea_cli.bench.jobs import jobs_for, run_job
 from pfea_cli.cli.main import app
 from pfea_cli.config import Config
 from pfea_cli.sim.tasks import get_task
@@ -97,6 +97,9 @@ def test_bad_task_file_is_a_clear_error(tmp_path):
 
 
 def test_a_trial_that_raises_is_a_failed_trial_and_the_run_goes_on(monkeypatch):
+    """In the episode itself (in this process): the crash is the record's error, with the
+    replay command, and the next episode runs. (Crashes of worker processes:
+    test_bench_executors.py.)"""
     real = episode.make_rig
     calls = {"n": 0}
 
@@ -108,9 +111,9 @@ def test_a_trial_that_raises_is_a_failed_trial_and_the_run_goes_on(monkeypatch):
 
     monkeypatch.setattr(episode, "make_rig", flaky)
     jobs = jobs_for([get_task("u10a")], 2, ["no-evaluator"], "rules", 0)
-    records, _ = run_jobs(Config(), jobs, workers=1)
-    assert len(records) == 2
+    records = [run_job(Config(), job) for job in jobs]
     assert records[0]["success"] is False and "simulated crash" in records[0]["error"]
+    assert records[0]["replay"].startswith("pfea run --task u10a --seed ")
     assert records[1]["error"] == "" and records[1]["success"]
 
 
