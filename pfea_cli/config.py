@@ -163,14 +163,16 @@ class PerceptionSettings:
 
 @dataclass(frozen=True)
 class AgentSettings:
-    brain: str = "rules"
-    """'rules' (embedded, no LLM) or 'openai' (any OpenAI-compatible endpoint)."""
+    brain: str = "auto"
+    """'auto' (rules; an LLM, if configured, for words they can't read), 'rules' or 'openai'."""
     max_attempts: int = 3
     """Plan-execute-evaluate rounds before pfea gives up and says what is left."""
     prompted: bool = True
     """Include worked examples in the LLM prompts."""
     fallback: str = "rules"
-    """Brain to use when the LLM is unreachable; empty for none."""
+    """Brain that takes over, said out loud, when the LLM is unavailable; empty: none."""
+    still_thinking_s: float = 8.0
+    """Seconds of thinking before pfea says it is still thinking (then every 30 s); 0: never."""
     near_miss_max_ratio: float = 0.34
     """An unknown word within this edit distance (as a share of its length) of exactly one visible
     object's name, or sounding like it, is read as that object; 0 turns near-miss hearing off."""
@@ -188,10 +190,15 @@ class LlmSettings:
     vision: bool = True
     """Send the camera image to the planner and evaluator."""
     timeout_s: float = 60.0
+    deadline_s: float = 180.0
+    """Most seconds one LLM call may take in all, retries included."""
     max_retries: int = 2
     """Retries after a timeout or 5xx, with exponential backoff."""
     backoff_s: float = 1.0
     temperature: float = 0.0
+    structured: str = "auto"
+    """JSON-schema replies: 'auto' (as the server allows), json_schema, json_object, off."""
+    max_reply_tokens: int = 512
 
 
 @dataclass(frozen=True)
@@ -251,14 +258,9 @@ class AsrSettings:
     """Whisper: text compressing better than this (gzip ratio; repeated phrases) is a
     hallucination, and is dropped."""
     ignore_phrases: tuple[str, ...] = (
-        "thank you",
-        "thanks for watching",
-        "thank you for watching",
-        "you",
-        "bye",
-        "so",
+        "thank you", "thanks for watching", "thank you for watching", "you", "bye", "so",
         "subtitles by the amara org community",
-    )
+    )  # fmt: skip
     """Whole transcripts Whisper makes up on silence and noise (compared without case and
     punctuation); dropped, never run as commands."""
     nonspeech_events: tuple[str, ...] = ("BGM", "Applause", "Laughter", "Cry", "Sneeze", "Cough")

@@ -138,13 +138,17 @@ class Plan:
     expected_outcome: str
     """Result-oriented description of the finished scene (what the evaluator is told)."""
     goal: tuple[dict[str, Any], ...] = ()
-    """Machine-checkable form of expected_outcome (goal predicates, see sim/goals.py)."""
+    """Machine-checkable form of expected_outcome (goal predicates, see knowledge/goals.py)."""
     message: str = ""
     """What to say instead of acting (a question, "I don't see a pear"); empty when acting."""
     choices: tuple[str, ...] = ()
     """When `message` asks "which X?": the labels of the candidates, best first."""
     ambiguous: str = ""
     """The phrase that fits several objects ('the plate')."""
+    unchecked: str = ""
+    """The part of the expected outcome `goal` cannot express, for an LLM evaluator to judge."""
+    note: str = ""
+    """Said before the plan: which brain planned it and why ('the LLM planned this')."""
 
     @property
     def refused(self) -> bool:

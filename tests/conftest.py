@@ -20,6 +20,9 @@ def server(monkeypatch):
     for var in PROXY_VARS:
         monkeypatch.delenv(var, raising=False)
     monkeypatch.setenv("NO_PROXY", "127.0.0.1,localhost")
+    from pfea_cli.agent.llm import forget_servers
+
+    forget_servers()  # what an earlier test's server on this port accepted is not this one's
     with ChatServer() as srv:
         yield srv
 

@@ -7,12 +7,13 @@ CLI, spoken by the daemon). Generated code only ever runs through skills/sandbox
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from pfea_cli.agent.brain import Brain, BrainError
+from pfea_cli.agent.brain import Brain, BrainError, clip
 from pfea_cli.language import dialog, near_miss
 from pfea_cli.messages import Observation, Plan, Program, SkillResult, Verdict
 from pfea_cli.perception.detect import Detector
@@ -22,6 +23,11 @@ log = logging.getLogger(__name__)
 
 Report = Callable[[str], None]
 Ask = Callable[[str], "str | None"]
+
+MAX_INSTRUCTION_CHARS = 1000
+"""Longest instruction taken; a longer one is refused before any brain sees it."""
+STILL_THINKING_EVERY_S = 30.0
+"""After the first "still thinking", how often it is said again while a brain keeps thinking."""
 
 
 @dataclass
@@ -42,6 +48,14 @@ class RunResult:
     timings_ms: dict[str, float] = field(default_factory=dict)
     heard_as: str = ""
     """The instruction after near-miss correction, when a word was corrected."""
+    llm_calls: list[Any] = field(default_factory=list)
+    """The LLM calls this run made (agent.llm.CallStats), when the brain uses an LLM."""
+
+    def llm_usage(self) -> dict[str, Any]:
+        """Calls, tokens and seconds of this run's LLM calls, in all and per role."""
+        from pfea_cli.agent.llm import usage_summary
+
+        return usage_summary(self.llm_calls)
 
     @property
     def moved(self) -> bool:
@@ -74,6 +88,7 @@ class RunResult:
                 for a in self.attempts
             ],
             "timings_ms": {k: round(v, 1) for k, v in self.timings_ms.items()},
+            "llm": self.llm_usage(),
         }
 
 
@@ -84,6 +99,8 @@ class _Run:
     feedback: str = ""
     initial: Observation | None = None
     """The scene when the user spoke: what 'leave it where it is' refers to."""
+    brains: list[Any] = field(default_factory=list)
+    """The brains this run started with (whose LLM calls it counts)."""
 
 
 def _held_since_start(plan: Plan, initial: Observation) -> Plan:
@@ -116,7 +133,10 @@ class AgentLoop:
         use_evaluator: bool = True,
         near_miss_max_ratio: float = 0.0,
         ask: Ask | None = None,
+        still_thinking_s: float = 0.0,
     ) -> None:
+        self.still_thinking_s = still_thinking_s
+        """Say "still thinking" when a brain call takes this long (0: never)."""
         self.brain = brain
         self.skills = skills
         self.detector = detector
@@ -138,27 +158,63 @@ class AgentLoop:
                 result.timings_ms.get(stage, 0.0) + (time.perf_counter() - t) * 1000
             )
 
-    def _think(self, result: RunResult, stage: str, fn: Callable[[Brain], Any]) -> Any:
-        """Call the brain; on an unreachable LLM switch to the fallback brain once and say so."""
+    def _pondering(self, result: RunResult, stage: str, fn: Callable[[], Any]) -> Any:
+        """`fn` timed, saying "still thinking" while it takes long (from a timer thread)."""
+        if self.still_thinking_s <= 0:
+            return self._timed(result, stage, fn)
+        done = threading.Event()
+
+        def nag() -> None:
+            wait, started = self.still_thinking_s, time.monotonic()
+            while not done.wait(wait) and not self.stopped:
+                self.report(f"Still thinking, {time.monotonic() - started:.0f} seconds so far.")
+                wait = STILL_THINKING_EVERY_S
+
+        threading.Thread(target=nag, name="pfea-still-thinking", daemon=True).start()
         try:
-            return self._timed(result, stage, lambda: fn(self.brain))
+            return self._timed(result, stage, fn)
+        finally:
+            done.set()
+
+    def _think(self, result: RunResult, stage: str, fn: Callable[[Brain], Any]) -> Any:
+        """Call the brain; on an unavailable LLM switch to the fallback brain once and say so."""
+        try:
+            return self._pondering(result, stage, lambda: fn(self.brain))
         except BrainError as exc:
             from pfea_cli.agent.llm import LlmUnavailable
 
-            if self.fallback is None or not isinstance(exc, LlmUnavailable):
+            if self.fallback is None or not isinstance(exc, LlmUnavailable) or self.stopped:
                 raise
             self.report(
-                f"The {self.brain.name} brain is unreachable ({exc}); using the {self.fallback.name} brain."  # noqa: E501
+                f"The LLM is unavailable ({clip(exc)}); using the built-in "
+                f"{self.fallback.name} planner."
             )
             self.brain, self.fallback = self.fallback, None
             result.brain = self.brain.name
-            return self._timed(result, stage, lambda: fn(self.brain))
+            return self._pondering(result, stage, lambda: fn(self.brain))
+
+    def _brains(self) -> list[Any]:
+        return [b for b in (self.brain, self.fallback) if b is not None]
 
     def run(self, instruction: str, seen: Observation | None = None) -> RunResult:
         """`seen`: an observation of the scene as it is now, already taken (the daemon's look
         before transcribing), used for the first attempt instead of observing again."""
         run = _Run(RunResult(instruction, brain=self.brain.name), instruction)
         self.stopped = False
+        if len(instruction) > MAX_INSTRUCTION_CHARS:
+            self._finish(run.result, f"That instruction is {len(instruction)} characters long; "
+                         f"say it in under {MAX_INSTRUCTION_CHARS}. Nothing moved.")  # fmt: skip
+            return run.result
+        start = {id(b): len(getattr(b, "llm_calls", ())) for b in self._brains()}
+        try:
+            return self._rounds(run, seen)
+        finally:
+            for b in {id(b): b for b in [*self._brains(), *run.brains]}.values():
+                calls = list(getattr(b, "llm_calls", ()))
+                run.result.llm_calls += calls[start.get(id(b), 0) :]
+
+    def _rounds(self, run: _Run, seen: Observation | None) -> RunResult:
+        run.brains = self._brains()
         for attempt_no in range(1, self.max_attempts + 1):
             if attempt_no == 1 and seen is not None:
                 obs = seen
@@ -186,7 +242,11 @@ class AgentLoop:
         try:
             plan = self._think(result, "plan", lambda b: b.plan(run.instruction, obs, run.feedback))
         except BrainError as exc:
-            return self._finish(result, f"I could not plan that: {exc}")
+            if self.stopped:
+                return self._finish(result, "Stopped; nothing moved.")
+            return self._finish(result, f"I could not plan that: {clip(exc, 300)}")
+        if plan.note:
+            self.report(plan.note)
         plan = _held_since_start(plan, run.initial or obs)
         attempt = Attempt(plan)
         result.attempts.append(attempt)
@@ -200,7 +260,8 @@ class AgentLoop:
             return self._nothing_to_do(result, attempt, obs)
         replan = any(a.plan.steps for a in result.attempts[:-1])
         header = f"New plan (attempt {attempt_no})" if replan else "Plan"
-        self.report(f"{header}: " + " ".join(f"{i}) {s.text}" for i, s in enumerate(plan.steps, 1)))
+        steps = " ".join(f"{i}) {clip(s.text)}" for i, s in enumerate(plan.steps, 1))
+        self.report(f"{header}: {steps}")
         self._execute(result, attempt, obs, run.feedback)
         if self.stopped:
             return self._finish(result, "Stopped.")
@@ -229,7 +290,9 @@ class AgentLoop:
                 result, "evaluate", lambda b: b.evaluate(attempt.plan, after)
             )
         except BrainError as exc:
-            verdict = Verdict(False, f"the evaluator failed: {exc}")
+            if self.stopped:
+                return self._finish(result, "Stopped.")
+            verdict = Verdict(False, f"the evaluator failed: {clip(exc, 300)}")
         if verdict.success and not any(r.skill != "say" for r in attempt.results):
             # Nothing ran this round, and the goal did not hold before it: not done.
             verdict = Verdict(False, "none of the steps ran")
@@ -239,7 +302,9 @@ class AgentLoop:
             return self._finish(result, f"Done: {verdict.reason}")
         run.feedback = verdict.reason
         more = attempt_no < self.max_attempts
-        self.report(f"Not done yet: {verdict.reason}." + (" Trying again." if more else ""))
+        self.report(
+            f"Not done yet: {clip(verdict.reason, 300)}." + (" Trying again." if more else "")
+        )
         return False
 
     def _finish(self, result: RunResult, message: str) -> bool:
@@ -276,7 +341,9 @@ class AgentLoop:
                     result, "convert", lambda b: b.convert(step, i, obs, feedback)
                 )
             except BrainError as exc:
-                self.report(f"Step {i + 1} of {n}: I could not turn it into code ({exc}).")
+                if self.stopped:
+                    return
+                self.report(f"Step {i + 1} of {n}: I could not turn it into code ({clip(exc)}).")
                 continue
             results = None
             for retry in (0, 1):
@@ -307,8 +374,13 @@ class AgentLoop:
                 self.report(f"Step {i + 1} of {n}: {failed.message}.")
             else:
                 last = [r for r in results if r.skill != "say"]
-                msg = last[-1].message if last else program.reply
+                msg = clip(last[-1].message if last else program.reply, 200)
                 self.report(f"Step {i + 1} of {n}: {msg[:1].upper() + msg[1:]}.")
 
     def stop(self) -> None:
+        """Halt: no further step starts, and a brain call in flight (an LLM request) ends."""
         self.stopped = True
+        for brain in self._brains():
+            halt = getattr(brain, "stop", None)
+            if halt is not None:
+                halt()

@@ -116,6 +116,8 @@ def run_episode(
         "stages_ms": {},
     }
     t0 = time.perf_counter()
+    # The paper's prompted tasks come with worked examples, its unprompted ones without.
+    cfg = dataclasses.replace(cfg, agent=dataclasses.replace(cfg.agent, prompted=task.prompted))
     try:
         with make_rig(cfg, task.scene, seed, replace=task.replace) as rig:
             initial = rig.world.true_views()
@@ -142,6 +144,8 @@ def run_episode(
                 render_s=round(rig.world.render_s, 3),
                 physics_steps=rig.world.steps,
                 assists=rig.world.arm.gripper.assists,
+                llm=result.llm_usage(),
+                brain=result.brain,
             )
     except Exception as exc:  # a crash is a failed trial with its error, never the end of the run
         record["error"] = f"{type(exc).__name__}: {exc}"

@@ -26,7 +26,7 @@ Trials = Annotated[
     int | None, typer.Option("--trials", help=f"trials per task ({default('bench', 'trials')})")
 ]
 Agents = Annotated[str, typer.Option("--agents", help="comma-separated")]
-Brain = Annotated[str, typer.Option("--brain", help="rules | openai")]
+Brain = Annotated[str, typer.Option("--brain", help="rules | openai | auto")]
 Workers = Annotated[
     int | None,
     typer.Option("--workers", help=f"processes ({default('bench', 'workers')}; 0 = one per core)"),

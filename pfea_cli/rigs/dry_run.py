@@ -137,6 +137,7 @@ class DryRun:
                 report=lambda line: self.report(f"dry run: {line}"),
                 fallback=self.fallback,
                 near_miss_max_ratio=self.cfg.agent.near_miss_max_ratio,
+                still_thinking_s=self.cfg.agent.still_thinking_s,
             )
             return self._loop.run(instruction)
         finally:

@@ -20,7 +20,7 @@ log = logging.getLogger(__name__)
 SEEN_MAX_AGE_S = 10.0
 """A look taken for ASR biasing serves the next command if it is at most this old."""
 
-BRAINS = ("rules", "openai")
+BRAINS = ("auto", "rules", "openai")
 
 
 class SessionError(ValueError):
@@ -28,9 +28,19 @@ class SessionError(ValueError):
 
 
 def make_brain(cfg: Config, name: str | None = None) -> Brain:
+    """The brain `name` (default `[agent] brain`); 'auto' without a configured LLM (see
+    agent.llm.llm_configured) is the rules brain."""
     name = name or cfg.agent.brain
     if name == "rules":
         return RulesBrain()
+    if name == "auto":
+        from pfea_cli.agent.llm import llm_configured
+
+        if not llm_configured(cfg.llm):
+            return RulesBrain()
+        from pfea_cli.agent.auto_brain import AutoBrain
+
+        return AutoBrain(RulesBrain(), make_brain(cfg, "openai"), model=cfg.llm.model)
     if name == "openai":
         from pfea_cli.agent.llm import LlmError
         from pfea_cli.agent.openai_brain import OpenAIBrain
@@ -65,7 +75,7 @@ class AgentSession:
         self.task = task
         self.brain = make_brain(cfg, brain)
         fallback = None
-        if self.brain.name != cfg.agent.fallback and cfg.agent.fallback:
+        if self.brain.name not in (cfg.agent.fallback, "auto") and cfg.agent.fallback:
             fallback = make_brain(cfg, cfg.agent.fallback)
         self.rig: Rig = rig or make_rig(
             cfg, scene, seed, replace=task.replace if task else None, gui=gui
@@ -79,6 +89,7 @@ class AgentSession:
             report=lambda line: self._report(line),
             fallback=fallback,
             near_miss_max_ratio=cfg.agent.near_miss_max_ratio,
+            still_thinking_s=cfg.agent.still_thinking_s,
         )
         self._seen: tuple[float, Observation] | None = None
         self.gate = None

@@ -168,29 +168,42 @@ def openai_brain(server, **llm):
     return OpenAIBrain(cfg, OpenAIChat(settings, env={}, sleep=lambda s: None))
 
 
-def plan_json(*steps):
+def plan_json(*steps, words_only=False):
     return json.dumps(
         {
-            "objects": [],
             "message": "",
             "steps": [
-                {"text": f"Put the {a} into the {b}.", "skill": "pick_place", "args": [a, b]}
+                {"text": f"Put the {a} into the {b}.", "skill": "" if words_only else "pick_place",
+                 "args": [] if words_only else [a, b]}
                 for a, b in steps
             ],
-            "expected_outcome": "the hexagon block is in the box",
+            "goal": [{"pred": "in", "objects": [a], "target": b} for a, b in steps],
         }
-    )
+    )  # fmt: skip
+
+
+def test_a_single_object_task_costs_one_llm_call(server):
+    server.enqueue(plan_json(("hexagon block", "box")))
+    result, problems, lines = run_task(get_task("u10a"), brain=openai_brain(server))
+    assert result.success and not problems
+    assert result.attempts[0].programs[0].source == 'vlamove.pick_place("hexagon block", "box")'
+    # the planner only: the step grounds (no converter), the goal is checked on the scene
+    assert len(server.requests) == 1
+    usage = result.llm_usage()
+    assert usage["calls"] == 1 and usage["by_role"]["planner"]["calls"] == 1
+    assert usage["prompt_tokens"] == 10  # what the scripted server reports
+    assert lines[-1].startswith("Done: The hexagon block is in the box")
 
 
 def test_openai_brain_drives_the_arm_through_the_sandbox(server):
-    server.enqueue(plan_json(("hexagon block", "box")))
+    server.enqueue(plan_json(("hexagon block", "box"), words_only=True))
     server.enqueue(
         json.dumps({"code": 'vlamove.pick_place("hexagon block", "box")', "reply": "Done."})
     )
-    server.enqueue(json.dumps({"complete": True, "reason": "the hexagon block is in the box"}))
     result, problems, _ = run_task(get_task("u10a"), brain=openai_brain(server))
     assert result.success and not problems
     assert result.attempts[0].programs[0].source == 'vlamove.pick_place("hexagon block", "box")'
+    assert len(server.requests) == 2  # planner + converter; the goal needs no evaluator
 
 
 HOSTILE = [
@@ -204,7 +217,7 @@ HOSTILE = [
 
 @pytest.mark.parametrize("code", HOSTILE)
 def test_hostile_code_is_rejected_and_nothing_moves(server, code, tmp_path):
-    server.enqueue(plan_json(("hexagon block", "box")))
+    server.enqueue(plan_json(("hexagon block", "box"), words_only=True))
     for _ in range(4):  # converter: first answer + corrective retry, then the loop's own retry
         server.enqueue(json.dumps({"code": code, "reply": "ok"}))
     server.enqueue(json.dumps({"complete": False, "reason": "the hexagon block is not in the box"}))
@@ -236,7 +249,9 @@ def test_unreachable_llm_falls_back_to_rules_and_says_so(server):
         )
         result = loop.run(task.instruction)
         problems = rig.goal_problems(task.goal)
-    assert any("unreachable" in line and "rules" in line for line in lines)
+    said = [line for line in lines if line.startswith("The LLM is unavailable")]
+    assert len(said) == 1 and "using the built-in rules planner" in said[0]
+    assert len(said[0]) < 250
     assert result.brain == "rules" and result.success and not problems
 
 
@@ -258,3 +273,66 @@ def test_step_without_skill_is_not_executed():
 
     result, _, lines = run_task(get_task("u10c"), brain=Vague(), max_attempts=1)
     assert not result.moved and any("could not turn it into code" in line for line in lines)
+
+
+def test_no_fallback_means_the_command_fails_with_the_reason(server):
+    server.enqueue_status(503)
+    task = get_task("u10a")
+    with make_rig(CFG, task.scene, 0) as rig:
+        lines: list[str] = []
+        result = AgentLoop(openai_brain(server), rig.skills, rig.detector, 1,
+                           report=lines.append).run(task.instruction)  # fmt: skip
+    assert not result.success and not result.moved
+    assert lines[-1].startswith("I could not plan that: LLM at")
+
+
+class SlowBrain(RulesBrain):
+    def __init__(self, seconds: float) -> None:
+        super().__init__()
+        self.seconds = seconds
+
+    def plan(self, instruction, obs, feedback=""):
+        import time
+
+        time.sleep(self.seconds)
+        return super().plan(instruction, obs, feedback)
+
+
+def test_a_slow_brain_is_announced_while_it_thinks():
+    task = get_task("u10a")
+    with make_rig(CFG, task.scene, 0) as rig:
+        lines: list[str] = []
+        loop = AgentLoop(SlowBrain(0.7), rig.skills, rig.detector, 1, report=lines.append,
+                         still_thinking_s=0.2)  # fmt: skip
+        result = loop.run(task.instruction)
+    assert result.success
+    assert lines[0].startswith("Still thinking, ") and lines[0].endswith("seconds so far.")
+    assert sum(line.startswith("Still thinking") for line in lines) == 1
+
+
+def test_stop_cancels_an_llm_call_in_flight(server):
+    import threading
+    import time
+
+    server.enqueue_delay(20.0)
+    task = get_task("u10a")
+    with make_rig(CFG, task.scene, 0) as rig:
+        lines: list[str] = []
+        loop = AgentLoop(openai_brain(server, timeout_s=30.0), rig.skills, rig.detector, 3,
+                         report=lines.append, fallback=RulesBrain())  # fmt: skip
+        threading.Timer(0.5, loop.stop).start()
+        started = time.perf_counter()
+        result = loop.run(task.instruction)
+    assert time.perf_counter() - started < 5.0
+    assert result.message == "Stopped; nothing moved." and not result.moved
+    assert result.brain == "openai"  # a stop is not an outage: no fallback
+
+
+def test_a_huge_instruction_is_refused_before_any_brain(server):
+    task = get_task("u10a")
+    with make_rig(CFG, task.scene, 0) as rig:
+        lines: list[str] = []
+        result = AgentLoop(openai_brain(server), rig.skills, rig.detector, 1,
+                           report=lines.append).run("put " * 25_000)  # fmt: skip
+    assert server.requests == [] and not result.moved
+    assert lines == [result.message] and len(result.message) < 120

@@ -13,12 +13,15 @@ import pytest
 from pfea_cli.agent.brain import BrainError
 from pfea_cli.agent.llm import (
     ChatMessage,
+    LlmCancelled,
     LlmError,
     LlmUnavailable,
     OpenAIChat,
     image_data_url,
     is_loopback,
+    llm_configured,
     resolve_api_key,
+    server_caps,
 )
 from pfea_cli.config import LlmSettings
 from tests.support.chat_server import ChatServer
@@ -143,7 +146,7 @@ def test_image_rejection_suggests_turning_vision_off(server):
     server.enqueue_status(400, "model does not support image input")
     model, _ = chat(server)
     with pytest.raises(LlmError, match="vision = false"):
-        model.complete([ChatMessage("user", "x")])
+        model.complete([ChatMessage("user", "x")])  # no image sent: nothing to drop, a rejection
 
 
 def test_garbage_body_is_an_error(server):
@@ -189,3 +192,185 @@ def test_request_json_is_what_the_sdk_sent(server):
     assert json.dumps(server.requests[0]["body"]["messages"]) == json.dumps(
         [{"role": "system", "content": "be brief"}, {"role": "user", "content": "x"}]
     )
+
+
+# ------------------------------------------------------------------ structured output, per server
+
+SCHEMA = {"type": "object", "properties": {"ok": {"type": "boolean"}}, "required": ["ok"]}
+
+
+def formats(server: ChatServer) -> list:
+    return [r["body"].get("response_format") for r in server.requests]
+
+
+def test_json_schema_is_sent_when_the_server_takes_it(server):
+    server.enqueue('{"ok": true}')
+    model, _ = chat(server)
+    assert (
+        model.complete([ChatMessage("user", "x")], schema=SCHEMA, role="planner") == '{"ok": true}'
+    )
+    (fmt,) = formats(server)
+    assert fmt == {"type": "json_schema", "json_schema": {"name": "pfea_planner", "schema": SCHEMA}}
+    assert server.requests[0]["body"]["max_tokens"] == 512  # [llm] max_reply_tokens
+    assert server_caps(model.settings).confirmed
+    assert model.calls[0].structured == "json_schema" and model.calls[0].role == "planner"
+
+
+def test_llama_cpp_python_rejection_falls_back_to_its_schema_form_once_per_server(server):
+    server.reject_formats({"json_schema"})  # HTTP 500 "literal_error ... response_format"
+    server.enqueue('{"ok": true}')
+    server.enqueue('{"ok": false}')
+    model, waits = chat(server)
+    assert model.complete([ChatMessage("user", "x")], schema=SCHEMA) == '{"ok": true}'
+    assert [f["type"] for f in formats(server)] == ["json_schema", "json_object"]
+    assert formats(server)[1]["schema"] == SCHEMA and waits == []  # no back-off, no retry spent
+    again, _ = chat(server)  # a new client for the same server: no second detection
+    again.complete([ChatMessage("user", "y")], schema=SCHEMA)
+    assert formats(server)[2] == {"type": "json_object", "schema": SCHEMA}
+    assert len(server.requests) == 3
+
+
+def test_a_server_without_structured_output_gets_plain_requests(server):
+    server.reject_formats({"json_schema", "json_object+schema", "json_object"}, 400,
+                          "response_format is not supported")  # fmt: skip
+    server.enqueue("plain")
+    model, _ = chat(server)
+    assert model.complete([ChatMessage("user", "x")], schema=SCHEMA) == "plain"
+    assert formats(server) == [
+        formats(server)[0],
+        formats(server)[1],
+        {"type": "json_object"},
+        None,
+    ]
+    assert server_caps(model.settings).structured == "off"
+
+
+def test_a_forced_format_is_not_downgraded(server):
+    server.reject_formats({"json_schema"}, 400, "response_format json_schema unsupported")
+    model, _ = chat(server, structured="json_schema")
+    with pytest.raises(LlmError, match="HTTP 400"):
+        model.complete([ChatMessage("user", "x")], schema=SCHEMA)
+    assert len(server.requests) == 1
+
+
+def test_off_sends_no_response_format(server):
+    server.enqueue("x")
+    model, _ = chat(server, structured="off")
+    model.complete([ChatMessage("user", "x")], schema=SCHEMA)
+    assert formats(server) == [None]
+
+
+def test_unknown_structured_value_names_the_choices(server):
+    with pytest.raises(LlmError, match="auto, json_schema, json_object, off"):
+        chat(server, structured="grammar")
+
+
+def test_a_rejected_image_is_dropped_once_per_server(server, caplog):
+    server.reject_images()
+    server.enqueue("seen as text")
+    server.enqueue("second")
+    rgb = np.zeros((4, 4, 3), np.uint8)
+    model, _ = chat(server)
+    with caplog.at_level("WARNING"):
+        assert model.complete([ChatMessage("user", "look", (rgb,))]) == "seen as text"
+    assert isinstance(server.requests[0]["body"]["messages"][0]["content"], list)
+    assert server.requests[1]["body"]["messages"][0]["content"] == "look"
+    notes = [r.message for r in caplog.records if "does not take images" in r.message]
+    assert len(notes) == 1 and "\n" not in notes[0]
+    model.complete([ChatMessage("user", "again", (rgb,))])
+    assert len(server.requests) == 3  # the second call went text-only at once
+    assert server.requests[2]["body"]["messages"][0]["content"] == "again"
+
+
+# ------------------------------------------------------------------ deadline, cancel, shapes
+
+
+def test_a_trickling_server_cannot_outlast_the_deadline(server):
+    server.enqueue_trickle(30.0, every_s=0.2)  # a byte every 0.2 s: no read ever times out
+    model, _ = chat(server, timeout_s=1.0, deadline_s=1.5, max_retries=0)
+    started = time.perf_counter()
+    with pytest.raises(LlmUnavailable, match="deadline_s = 1.5s"):
+        model.complete([ChatMessage("user", "x")])
+    assert time.perf_counter() - started < 3.0
+
+
+def test_retries_stop_at_the_deadline(server):
+    for _ in range(5):
+        server.enqueue_delay(2.0)
+    model, waits = chat(server, timeout_s=0.4, deadline_s=1.0, max_retries=4, backoff_s=0.1)
+    started = time.perf_counter()
+    with pytest.raises(LlmUnavailable):
+        model.complete([ChatMessage("user", "x")])
+    assert time.perf_counter() - started < 2.0
+    assert len(server.requests) <= 3
+
+
+def test_cancel_ends_a_call_in_flight(server):
+    import threading
+
+    server.enqueue_delay(5.0)
+    model, _ = chat(server, timeout_s=10.0)
+    threading.Timer(0.3, model.cancel).start()
+    started = time.perf_counter()
+    with pytest.raises(LlmCancelled):
+        model.complete([ChatMessage("user", "x")])
+    assert time.perf_counter() - started < 2.0
+
+
+def completion(**fields) -> bytes:
+    body = {"id": "x", "object": "chat.completion", "created": 0, "model": "m"}
+    return json.dumps({**body, **fields}).encode()
+
+
+@pytest.mark.parametrize(
+    "body",
+    [
+        completion(choices="abc"),
+        completion(choices=[]),
+        completion(choices=[{"index": 0, "finish_reason": "stop"}]),
+        completion(choices=[{"index": 0, "message": None, "finish_reason": "stop"}]),
+        completion(choices=[{"index": 0, "message": {"role": "assistant", "content": 12345}}]),
+        completion(choices=[{"index": 0, "message": "hello"}]),
+        completion(),
+    ],
+)
+def test_replies_of_the_wrong_shape_are_one_line_errors(server, body):
+    server.enqueue_raw(body)
+    model, _ = chat(server)
+    with pytest.raises(LlmError) as info:
+        model.complete([ChatMessage("user", "x")])
+    assert "\n" not in str(info.value) and len(str(info.value)) < 300
+
+
+def test_content_as_a_list_of_parts_is_joined(server):
+    parts = [{"type": "text", "text": '{"ok": '}, {"type": "text", "text": "true}"}]
+    message = {"role": "assistant", "content": parts}
+    server.enqueue_raw(completion(choices=[{"index": 0, "message": message}]))
+    model, _ = chat(server)
+    assert model.complete([ChatMessage("user", "x")]) == '{"ok": true}'
+
+
+def test_null_content_is_an_empty_reply(server):
+    message = {"role": "assistant", "content": None}
+    server.enqueue_raw(completion(choices=[{"index": 0, "message": message}]))
+    model, _ = chat(server)
+    assert model.complete([ChatMessage("user", "x")]) == ""
+
+
+def test_cached_tokens_are_read_from_usage_or_llama_cpp_timings(server):
+    server.enqueue("a", usage={"prompt_tokens": 900, "completion_tokens": 5,
+                               "prompt_tokens_details": {"cached_tokens": 700}})  # fmt: skip
+    server.enqueue("b", extra={"timings": {"cache_n": 650, "prompt_n": 250}})
+    server.enqueue("c")
+    model, _ = chat(server)
+    for _ in range(3):
+        model.complete([ChatMessage("user", "x")])
+    assert [c.cached_tokens for c in model.calls] == [700, 650, None]
+    assert model.calls[0].prompt_tokens == 900 and model.calls[0].completion_tokens == 5
+
+
+def test_llm_configured_means_a_request_could_be_sent():
+    assert llm_configured(LlmSettings(base_url="http://127.0.0.1:8765/v1"), env={})
+    remote = LlmSettings(base_url="https://open.bigmodel.cn/api/paas/v4/")
+    assert not llm_configured(remote, env={})
+    assert llm_configured(remote, env={"PFEA_LLM_API_KEY": "k"})

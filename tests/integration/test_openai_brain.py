@@ -27,6 +27,8 @@ GOOD_PLAN = {
     "message": "",
 }  # fmt: skip
 STEP = Step("Put the apple on the red plate.", "pick_place", ("apple", "red plate"))
+WORDS = Step("Put the apple on the red plate.")
+"""A step in words only: the converter LLM is asked for its code."""
 HOSTILE_CODE = [
     "__import__('os').system('touch /tmp/pwned')",
     "vlamove.__class__.__bases__[0].__subclasses__()",
@@ -76,9 +78,16 @@ def text_of(message: dict) -> str:
     return content if isinstance(content, str) else content[0]["text"]
 
 
-def has_image(message: dict) -> bool:
-    content = message["content"]
-    return isinstance(content, list) and any(p["type"] == "image_url" for p in content)
+def prompt_of(server: ChatServer, i: int = -1) -> str:
+    """The system and first user message of request `i`: the prompt as the model read it."""
+    return "\n".join(text_of(m) for m in sent(server, i)[:2])
+
+
+def has_image(messages: list[dict]) -> bool:
+    return any(
+        isinstance(m["content"], list) and any(p["type"] == "image_url" for p in m["content"])
+        for m in messages
+    )
 
 
 class RecordingSkills:
@@ -100,9 +109,10 @@ def test_good_plan(server):
     assert plan.steps[1].args == ("banana", "red plate")
     assert plan.expected_outcome == "The apple and the banana are on the red plate."
     assert not plan.refused
-    (message,) = sent(server)
-    assert "Put all the fruits on the red plate." in text_of(message)
-    assert "apple: fruit, red" in text_of(message)
+    system, user = sent(server)
+    assert system["role"] == "system" and user["role"] == "user"
+    assert "Put all the fruits on the red plate." in text_of(user)
+    assert "apple: fruit, red" in text_of(user)
 
 
 def test_plan_read_from_fences_and_prose(server):
@@ -123,9 +133,9 @@ def test_malformed_json_then_good_is_retried_with_the_reason(server):
     plan = brain(server).plan("fruits on the plate", observation())
     assert len(plan.steps) == 2
     retry = sent(server)
-    assert [m["role"] for m in retry] == ["user", "assistant", "user"]
-    assert retry[1]["content"] == '{"steps": [ {"text": "Put the apple'
-    assert "invalid JSON" in retry[2]["content"] and "starting with {" in retry[2]["content"]
+    assert [m["role"] for m in retry] == ["system", "user", "assistant", "user"]
+    assert retry[2]["content"] == '{"steps": [ {"text": "Put the apple'
+    assert "invalid JSON" in retry[3]["content"] and "starting with {" in retry[3]["content"]
 
 
 def test_wrong_shape_then_good(server):
@@ -133,7 +143,7 @@ def test_wrong_shape_then_good(server):
                    '"expected_outcome": "gone"}')  # fmt: skip
     server.enqueue(json.dumps(GOOD_PLAN))
     brain(server).plan("fruits on the plate", observation())
-    assert '"teleport" is not a skill' in sent(server)[2]["content"]
+    assert '"teleport" is not a skill' in sent(server)[3]["content"]
 
 
 def test_malformed_twice_is_a_brain_error(server):
@@ -157,7 +167,7 @@ def test_timeouts_end_in_llm_unavailable(server):
     server.enqueue_delay(1.0)
     server.enqueue_delay(1.0)
     with pytest.raises(LlmUnavailable) as info:
-        brain(server, timeout_s=0.2, max_retries=1).plan("x", observation())
+        brain(server, timeout_s=0.2, max_retries=1).plan("fruits on the plate", observation())
     assert isinstance(info.value, BrainError)
     assert len(server.requests) == 2
 
@@ -166,39 +176,39 @@ def test_timeouts_end_in_llm_unavailable(server):
 def test_image_attached_iff_vision(server, vision):
     b = brain(server, vision=vision)
     server.enqueue(json.dumps(GOOD_PLAN))
-    plan = b.plan("fruits on the plate", observation())
-    assert has_image(sent(server)[0]) is vision
+    b.plan("fruits on the plate", observation())
+    assert has_image(sent(server)) is vision
     server.enqueue('{"complete": true, "reason": "both are on the plate"}')
-    b.evaluate(plan, observation())
-    assert has_image(sent(server)[0]) is vision
+    b.evaluate(Plan(steps=(STEP,), expected_outcome="both on the plate"), observation())
+    assert has_image(sent(server)) is vision
     server.enqueue('{"code": "vlamove.home()", "reply": "ok"}')
-    b.convert(STEP, 0, observation())
-    assert not has_image(sent(server)[0])  # the converter is text-only
+    b.convert(Step("Go home."), 0, observation())
+    assert not has_image(sent(server))  # the converter is text-only
 
 
 def test_no_image_when_observation_has_none(server):
     server.enqueue(json.dumps(GOOD_PLAN))
-    brain(server, vision=True).plan("x", observation(with_image=False))
-    assert not has_image(sent(server)[0])
+    brain(server, vision=True).plan("fruits on the plate", observation(with_image=False))
+    assert not has_image(sent(server))
 
 
 def test_prompted_includes_examples_unprompted_does_not(server):
     server.enqueue(json.dumps(GOOD_PLAN))
     server.enqueue(json.dumps(GOOD_PLAN))
-    brain(server, prompted=True).plan("x", observation())
-    brain(server, prompted=False).plan("x", observation())
-    assert "## Examples" in text_of(sent(server, 0)[0])
-    assert "## Examples" not in text_of(sent(server, 1)[0])
+    brain(server, prompted=True).plan("fruits on the plate", observation())
+    brain(server, prompted=False).plan("fruits on the plate", observation())
+    assert "## Examples" in prompt_of(server, 0)
+    assert "## Examples" not in prompt_of(server, 1)
 
 
 def test_convert_good_program(server):
     server.enqueue('{"code": "vlamove.pick_place(\\"apple\\", \\"red plate\\")", '
                    '"reply": "I put the apple on the red plate."}')  # fmt: skip
-    program = brain(server).convert(STEP, 3, observation(), feedback="the apple rolled off")
+    program = brain(server).convert(WORDS, 3, observation(), feedback="the apple rolled off")
     assert program.step_index == 3
     assert program.source == 'vlamove.pick_place("apple", "red plate")'
     assert program.reply == "I put the apple on the red plate."
-    prompt = text_of(sent(server)[0])
+    prompt = prompt_of(server)
     assert "the apple rolled off" in prompt and "## Step 4" in prompt
 
 
@@ -212,7 +222,7 @@ def test_convert_good_program(server):
 )
 def test_convert_accepts_a_bare_program(server, reply):
     server.enqueue(reply)
-    program = brain(server).convert(STEP, 0, observation())
+    program = brain(server).convert(WORDS, 0, observation())
     assert program.source == 'vlamove.pick_place("apple", "red plate")'
     assert program.reply == ""
 
@@ -223,17 +233,17 @@ def test_hostile_code_is_rejected_and_nothing_runs(server, code):
     server.enqueue(json.dumps({"code": code, "reply": "done"}))
     skills = RecordingSkills()
     with pytest.raises(BrainError, match="converter"):
-        program = brain(server).convert(STEP, 0, observation())
+        program = brain(server).convert(WORDS, 0, observation())
         run_program(program.source, skills)  # the loop's next move; never reached
     assert skills.calls == []
-    assert "the code was rejected" in sent(server)[2]["content"]
+    assert "the code was rejected" in sent(server)[3]["content"]
 
 
 def test_hostile_code_then_good_code_runs_only_the_good_one(server):
     server.enqueue(json.dumps({"code": HOSTILE_CODE[0], "reply": "done"}))
     server.enqueue(json.dumps({"code": 'vlamove.pick_place("apple", "red plate")',
                                "reply": "I put the apple on the red plate."}))  # fmt: skip
-    program = brain(server).convert(STEP, 0, observation())
+    program = brain(server).convert(WORDS, 0, observation())
     skills = RecordingSkills()
     results = run_program(program.source, skills)
     assert skills.calls == ["pick_place"] and results[0].ok
@@ -245,8 +255,7 @@ def test_evaluate_not_complete_with_reason(server):
     plan = Plan(steps=(STEP,), expected_outcome="The banana is on the red plate.")
     verdict = brain(server).evaluate(plan, observation())
     assert verdict.success is False and verdict.reason == "the banana is still on the table"
-    prompt = text_of(sent(server)[0])
-    assert "## Expected outcome\nThe banana is on the red plate." in prompt
+    assert "## Expected outcome\nThe banana is on the red plate." in prompt_of(server)
 
 
 def test_evaluate_malformed_then_good(server):
@@ -254,7 +263,7 @@ def test_evaluate_malformed_then_good(server):
     server.enqueue('{"complete": true, "reason": "it is on the plate"}')
     plan = Plan(steps=(STEP,), expected_outcome="The apple is on the red plate.")
     assert brain(server).evaluate(plan, observation()).success is True
-    assert '"complete" must be true or false' in sent(server)[2]["content"]
+    assert '"complete" must be true or false' in sent(server)[3]["content"]
 
 
 def test_extract_json_skips_braces_in_prose():

@@ -72,9 +72,9 @@ def test_shipped_templates_render_and_use_every_variable():
     prompts = Prompts(prompted=True)
     obs = scene()
     texts = [
-        prompts.planner("Put all the fruits on the red plate.", obs),
-        prompts.converter(Step("Put the apple on the red plate."), 0, obs),
-        prompts.evaluator("The apple and the banana are on the red plate.", obs),
+        prompts.planner("Put all the fruits on the red plate.", obs).text,
+        prompts.converter(Step("Put the apple on the red plate."), 0, obs).text,
+        prompts.evaluator("The apple and the banana are on the red plate.", obs).text,
     ]
     for text in texts:
         assert "{{" not in text and "<!--" not in text
@@ -86,52 +86,95 @@ def test_prompted_and_unprompted_differ_only_in_examples():
     on, off = Prompts(prompted=True), Prompts(prompted=False)
     step = Step("Put the apple on the red plate.", "pick_place", ("apple", "red plate"))
     pairs = {
-        "planner": (on.planner("tidy up", obs, "x"), off.planner("tidy up", obs, "x")),
-        "converter": (on.converter(step, 2, obs), off.converter(step, 2, obs)),
-        "evaluator": (on.evaluator("done", obs), off.evaluator("done", obs)),
+        "planner": ("tidy up", on.planner("tidy up", obs, "x"), off.planner("tidy up", obs, "x")),
+        "converter": (step.text, on.converter(step, 2, obs), off.converter(step, 2, obs)),
+        "evaluator": ("done", on.evaluator("done", obs), off.evaluator("done", obs)),
     }
 
     def squash(text: str) -> str:
         return re.sub(r"\n{2,}", "\n\n", text).strip()
 
-    for role, (with_examples, without) in pairs.items():
-        examples = on.examples(role)
-        assert examples and examples in with_examples
-        assert off.examples(role) == "" and "## Examples" not in without
-        assert squash(with_examples.replace(examples, "")) == squash(without), role
+    for role, (query, with_examples, without) in pairs.items():
+        examples = on.examples(role, query)
+        assert examples and examples in with_examples.dynamic
+        assert with_examples.static == without.static  # examples are never in the cached part
+        assert off.examples(role, query) == "" and "## Examples" not in without.text
+        assert squash(with_examples.text.replace(examples, "")) == squash(without.text), role
+
+
+def test_the_static_part_is_identical_across_calls_and_holds_nothing_that_changes():
+    p = Prompts(prompted=True)
+    a = p.planner("Stack the letters", scene(), "the B fell off")
+    b = p.planner("Put the apple on the plate", Observation(objects=scene().objects[:2]))
+    assert a.static == b.static
+    for value in ("Stack the letters", "the B fell off", "apple: fruit", "## Examples"):
+        assert value not in a.static
+    assert "Stack the letters" in a.dynamic and "apple: fruit" in a.dynamic
+    c = p.evaluator("x", scene(), "- the apple is in the red plate")
+    d = p.evaluator("y", Observation(objects=()))
+    assert c.static == d.static and "the apple is in the red plate" in c.dynamic
+
+
+@pytest.mark.parametrize(
+    "instruction, example",
+    [
+        ("Stack objects in descending order based on the number of corners", "a stack in an order"),
+        ("Place each block into the bowl that matches its color", "matching colours"),
+        ("Put all the snacks into the box, excluding the chewing gum", "all but one"),
+        ("Put the cup next to the plate", "beside another object"),
+    ],
+)
+def test_worked_examples_are_chosen_by_likeness_to_the_instruction(instruction, example):
+    text = Prompts(prompted=True).planner(instruction, scene()).dynamic
+    shown = [line for line in text.splitlines() if line.startswith("### Example")]
+    assert len(shown) == 2 and f"### Example: {example}" in shown
+    assert "Like:" not in text
+
+
+def test_the_planner_prompt_stays_small():
+    # ~3.4 characters per token for this text with Qwen2.5's tokenizer (measured on the local
+    # llama.cpp server): 4,200 characters is about 1,200 tokens with a seven-object scene.
+    objects = scene().objects + scene().objects[:2]
+    for prompted in (True, False):
+        for instruction in ("Stack the blocks from most to fewest sides", "Put the fruit away"):
+            prompt = Prompts(prompted=prompted).planner(instruction, Observation(objects=objects))
+            assert len(prompt.text) <= 4200, (prompted, len(prompt.text))
 
 
 def test_planner_prompt_has_task_skills_scene_feedback_instruction():
-    text = Prompts(prompted=False).planner("Stack A under B", scene(), "banana fell off")
-    for doc in SKILL_API.values():
-        assert doc in text
-    assert "Start with {" in text
-    assert "banana fell off" in text
-    assert text.rstrip().endswith("Stack A under B")
+    prompt = Prompts(prompted=False).planner("Stack A under B", scene(), "banana fell off")
+    for skill in ("pick_place(object, target)", "stack_on(object, base)", "put_near(object"):
+        assert skill in prompt.static
+    assert "starting with {" in prompt.static
+    assert "banana fell off" in prompt.dynamic
+    assert prompt.text.rstrip().endswith("Stack A under B")
     first = Prompts(prompted=False).planner("x", scene())
-    assert "none (first attempt)" in first
+    assert "none (first attempt)" in first.dynamic
 
 
 def test_converter_prompt_names_step_and_suggested_call():
     step = Step("Stack the letter B block on the letter A block.", "stack_on",
                 ("letter B block", "letter A block"))  # fmt: skip
-    text = Prompts(prompted=False).converter(step, 1, scene(), "line 1: an import ...")
+    text = Prompts(prompted=False).converter(step, 1, scene(), "line 1: an import ...").text
     assert "## Step 2\nStack the letter B block" in text
     assert 'vlamove.stack_on("letter B block", "letter A block")' in text
     assert "line 1: an import ..." in text
+    for doc in SKILL_API.values():
+        assert doc in text
 
 
 def test_evaluator_is_told_the_outcome_not_the_instruction():
-    text = Prompts(prompted=False).evaluator("All fruits are on the red plate.", scene())
+    text = Prompts(prompted=False).evaluator("All fruits are on the red plate.", scene()).text
     assert "## Expected outcome\nAll fruits are on the red plate." in text
     assert "Instruction" not in text
+    assert "## Already checked\nnothing" in text
 
 
 def test_scene_description_has_facts_positions_and_support():
     text = describe_observation(scene())
     lines = text.splitlines()
-    assert lines[1] == "- apple: fruit, red; at (0.40, -0.24, 0.05); in/on red plate"
-    assert lines[2] == "- banana: fruit, yellow; at (0.60, 0.20, 0.02)"
+    assert lines[1] == "- apple: fruit, red; at (0.40, -0.24); in/on red plate"
+    assert lines[2] == "- banana: fruit, yellow; at (0.60, 0.20)"
     assert "red plate: plate, red, container;" in lines[3]
     assert "letter=A" in lines[4] and "symmetric=True" in lines[4] and "mesh" not in lines[4]
     assert "pixels" not in lines[4]
@@ -145,17 +188,19 @@ def test_missing_prompt_file_names_the_path(tmp_path):
 
 
 def test_shipped_examples_are_valid_json_replies():
-    from pfea_cli.agent.openai_brain import extract_json, parse_plan, parse_verdict
+    from pfea_cli.agent.llm_reply import extract_json, parse_plan, parse_verdict
     from pfea_cli.skills.sandbox import parse_program
 
     for role in ROLES:
         text = (data_path("prompts") / "examples" / f"{role}.md").read_text()
         replies = [line for line in text.splitlines() if line.startswith("{")]
         assert replies, role
+        assert len(replies) == text.count("\n### "), role
         for line in replies:
             data = extract_json(line)
             if role == "planner":
-                parse_plan(data)
+                plan = parse_plan(data)
+                assert plan.steps or plan.message
             elif role == "converter":
                 parse_program(data["code"])
             else:
