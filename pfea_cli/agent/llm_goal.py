@@ -197,6 +197,25 @@ def doubts(plan: Plan, obs: Observation, asked: set[str] | None) -> str:
     return "; ".join(problems)
 
 
+def keep_to(plan: Plan, obs: Observation, asked: set[str]) -> Plan:
+    """The plan without the steps and goal clauses that move objects outside `asked`."""
+    labels = Labels(obs)
+    steps = []
+    for step in plan.steps:
+        mover = labels.find(step.args[0]) if step.args else None
+        if mover is None or mover.name in asked:
+            steps.append(step)
+    goal = []
+    for clause in plan.goal:
+        if clause["pred"] in PLACING:
+            names = [n for n in clause_names(clause, obs.objects) if n in asked]
+            if not names:
+                continue
+            clause = {**clause, "objects": names}
+        goal.append(clause)
+    return replace(plan, steps=tuple(steps), goal=tuple(goal))
+
+
 def judge(plan: Plan, obs: Observation, view: View = DEFAULT_VIEW) -> tuple[list[str], list[str]]:
     """(what is wrong, what holds) for the plan's goal on the perceived scene."""
     wrong, right = [], []

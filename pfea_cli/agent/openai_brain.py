@@ -151,7 +151,7 @@ class OpenAIBrain:
                 reason, template = str(exc), _CORRECTION
             except _Doubtful as doubt:
                 if attempt == 2:
-                    log.warning("%s still doubtful after a correction (%s); using it", role, doubt)
+                    log.warning("%s still doubtful after a correction (%s)", role, doubt)
                     return doubt.value
                 reason, template, kept = str(doubt), _DOUBT, doubt.value
             log.warning("%s reply not used (attempt %d of 2): %s", role, attempt, clip(reason, 300))
@@ -196,11 +196,15 @@ class OpenAIBrain:
         except goals.GoalError as exc:
             raise Malformed(f"the goal does not fit the scene: {clip(exc, 200)}") from None
         rules_goal, asked = self._rules_view(instruction, obs)
-        plan = llm_goal.complete_goal(plan, obs, rules_goal)
-        doubt = llm_goal.doubts(plan, obs, asked)
+        full = llm_goal.complete_goal(plan, obs, rules_goal)
+        doubt = llm_goal.doubts(full, obs, asked)
         if doubt:
-            raise _Doubtful(doubt, plan)
-        return plan
+            # What the parser says the user asked about is reliable: if the planner insists on
+            # moving something else, those moves are left out rather than carried out.
+            if rules_goal and asked is not None:
+                full = llm_goal.complete_goal(llm_goal.keep_to(plan, obs, asked), obs, rules_goal)
+            raise _Doubtful(doubt, full)
+        return full
 
     def plan(self, instruction: str, obs: Observation, feedback: str = "") -> Plan:
         prompt = self.prompts.planner(clip(instruction, 500), obs, clip(feedback, 600))

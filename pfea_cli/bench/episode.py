@@ -146,6 +146,7 @@ def run_episode(
                 assists=rig.world.arm.gripper.assists,
                 llm=result.llm_usage(),
                 brain=result.brain,
+                plans=[[s.text for s in a.plan.steps] or [a.plan.message] for a in result.attempts],
             )
     except Exception as exc:  # a crash is a failed trial with its error, never the end of the run
         record["error"] = f"{type(exc).__name__}: {exc}"

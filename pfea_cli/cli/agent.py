@@ -11,6 +11,7 @@ import typer
 from rich.markup import escape
 
 from pfea_cli import config as config_mod
+from pfea_cli.agent.brain import clip
 from pfea_cli.cli import common as cli_common
 from pfea_cli.cli.common import GuiFlag, SeedOption, UserError, console, default
 from pfea_cli.sim.banner import quiet_stdout
@@ -151,7 +152,8 @@ def _where(cfg: config_mod.Config, scene: int, seed: int, rehearse: bool) -> str
 
 def _print_header(where: str, brain: str, instruction: str) -> None:
     console.print(
-        f"[bold]{where}[/bold], brain [bold]{brain}[/bold]: {escape(instruction)}", highlight=False
+        f"[bold]{where}[/bold], brain [bold]{brain}[/bold]: {escape(clip(instruction))}",
+        highlight=False,
     )
 
 

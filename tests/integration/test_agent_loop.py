@@ -336,3 +336,18 @@ def test_a_huge_instruction_is_refused_before_any_brain(server):
                            report=lines.append).run("put " * 25_000)  # fmt: skip
     assert server.requests == [] and not result.moved
     assert lines == [result.message] and len(result.message) < 120
+
+
+def test_auto_brain_says_the_llm_planned_what_the_rules_could_not_read(server):
+    from pfea_cli.agent.auto_brain import AutoBrain
+
+    server.enqueue(plan_json(("hexagon block", "box")))
+    brain = AutoBrain(RulesBrain(), openai_brain(server), "glm-4v-plus")
+    result, problems, lines = run_task(
+        get_task("u10a"), instruction="Yeet the hexagon block into the box", brain=brain
+    )
+    assert result.success and not problems and result.brain == "auto"
+    assert (
+        lines[0] == "The built-in planner did not understand all of that; glm-4v-plus planned it."
+    )
+    assert len(server.requests) == 1

@@ -102,14 +102,26 @@ def test_a_goal_moving_what_the_user_never_mentioned_goes_back_to_the_planner(se
     assert "does not mention the apple" in flagged and "Check your plan" in flagged
 
 
-def test_a_plan_still_doubtful_after_the_correction_is_used_as_it_is(server):
+def test_moves_of_unmentioned_objects_that_the_planner_insists_on_are_left_out(server):
+    both = reply(
+        [("pick_place", "banana", "red plate"), ("pick_place", "apple", "red plate")],
+        [("in", ["banana", "apple"], "red plate")],
+    )
+    server.enqueue(both)
+    server.enqueue(both)
+    plan = brain(server).plan("Put the banana on the red plate.", BEFORE)
+    assert [s.args[0] for s in plan.steps] == ["banana"] and len(server.requests) == 2
+    assert {"pred": "in", "objects": ["banana"], "container": "red_plate"} in plan.goal
+    assert any(c["pred"] == "unmoved" and "apple" in c["objects"] for c in plan.goal)
+
+
+def test_without_the_parser_a_doubtful_plan_is_used_as_it_is(server):
+    # the words alone are only a hint ("the red things" may be the apple): not enough to cut
     apple = reply([("pick_place", "apple", "red plate")], [("in", ["apple"], "red plate")])
     server.enqueue(apple)
     server.enqueue(apple)
-    plan = brain(server).plan("Put the banana on the red plate.", BEFORE)
+    plan = brain(server, cross_check=False).plan("Put the banana on the red plate.", BEFORE)
     assert plan.steps[0].args[0] == "apple" and len(server.requests) == 2
-    # ... and the goal still says what was asked: the parser's banana clause is checked too
-    assert {"pred": "in", "objects": ["banana"], "container": "red_plate"} in plan.goal
 
 
 def test_steps_that_disagree_with_the_goal_go_back_to_the_planner(server):
