@@ -174,8 +174,11 @@ def mentioned(instruction: str, obs: Observation) -> set[str] | None:
     return named | {v.name for v in obs.objects if _describes(v, said, text)}
 
 
-def doubts(plan: Plan, obs: Observation, asked: set[str] | None) -> str:
-    """What to send back to the planner about its (completed) plan; '' when nothing."""
+def doubts(
+    plan: Plan, obs: Observation, asked: set[str] | None, own: Sequence[dict[str, Any]] = ()
+) -> str:
+    """What to send back to the planner about its (completed) plan, whose own goal clauses
+    were `own`; '' when nothing."""
     labels = Labels(obs)
     problems = []
     moving = set(movers(plan, labels))
@@ -190,7 +193,7 @@ def doubts(plan: Plan, obs: Observation, asked: set[str] | None) -> str:
         if implied is None:
             continue
         obj, target = implied["objects"][0], targets(implied)[0]
-        wants = [c for c in plan.goal if c["pred"] in ("in", "on") and obj in c.get("objects", [])]
+        wants = [c for c in own if c["pred"] in ("in", "on") and obj in c.get("objects", [])]
         if wants and not any(target in targets(c) for c in wants):
             problems.append(f"step {i} puts {_label(obj, obs)} on {_label(target, obs)}, but "
                             f"the goal says {describe_clause(wants[0], obs)}")  # fmt: skip

@@ -177,7 +177,10 @@ class OpenAIBrain:
         if self.cross_check:
             rules = RulesBrain(self.view)
             rules.skips_done = False
-            goal = rules.plan(instruction, obs).goal
+            try:
+                goal = rules.plan(instruction, obs).goal
+            except (BrainError, ValueError) as exc:  # the check is a help, never a failure
+                log.warning("the rules parser's goal for cross-checking failed: %s", exc)
         asked: Asked = llm_goal.mentioned(instruction, obs)
         if goal:
             asked = set()
@@ -197,7 +200,7 @@ class OpenAIBrain:
             raise Malformed(f"the goal does not fit the scene: {clip(exc, 200)}") from None
         rules_goal, asked = self._rules_view(instruction, obs)
         full = llm_goal.complete_goal(plan, obs, rules_goal)
-        doubt = llm_goal.doubts(full, obs, asked)
+        doubt = llm_goal.doubts(full, obs, asked, plan.goal)
         if doubt:
             # What the parser says the user asked about is reliable: if the planner insists on
             # moving something else, those moves are left out rather than carried out.

@@ -10,6 +10,7 @@ from pathlib import Path
 from statistics import mean
 from typing import Any
 
+from pfea_cli.bench.llm_usage import llm_section
 from pfea_cli.sim.tasks import Task, real_tasks
 
 PAPER_ABLATION = {  # Table "three_data": average partial-credit score
@@ -184,7 +185,8 @@ def write(
         "json": out_dir / "trials.json",
         "plot": out_dir / "success.png",
     }
-    paths["report"].write_text(markdown(records, tasks, agents, wall_s, command))
+    text = markdown(records, tasks, agents, wall_s, command) + llm_section(records)
+    paths["report"].write_text(text)
     paths["json"].write_text(
         json.dumps({"command": command, "wall_s": wall_s, "trials": records}, indent=1)
     )
