@@ -47,4 +47,4 @@ def test_help_keeps_sections_and_names_each_default(name: str) -> None:
 
 def test_run_help_shows_the_built_in_brain() -> None:
     r = CliRunner().invoke(app, ["run", "--help"], terminal_width=200)
-    assert 'default: [agent] brain = "rules"' in flat(r.output)
+    assert 'default: [agent] brain = "auto"' in flat(r.output)
