@@ -164,7 +164,7 @@ class PerceptionSettings:
 @dataclass(frozen=True)
 class AgentSettings:
     brain: str = "auto"
-    """'auto' (rules; an LLM, if configured, for words they can't read), 'rules' or 'openai'."""
+    """'auto' (rules; the LLM for words they can't read, if [llm] is configured), rules, openai."""
     max_attempts: int = 3
     """Plan-execute-evaluate rounds before pfea gives up and says what is left."""
     prompted: bool = True
@@ -184,6 +184,7 @@ class AgentSettings:
 @dataclass(frozen=True)
 class LlmSettings:
     base_url: str = "https://open.bigmodel.cn/api/paas/v4/"
+    """[llm] is configured (see [agent] brain) when this is loopback or $api_key_env is set."""
     model: str = "glm-4v-plus"
     api_key_env: str = "PFEA_LLM_API_KEY"
     """Name of the environment variable holding the API key (never the key itself)."""
@@ -257,10 +258,8 @@ class AsrSettings:
     drop_compression_ratio: float = 2.4
     """Whisper: text compressing better than this (gzip ratio; repeated phrases) is a
     hallucination, and is dropped."""
-    ignore_phrases: tuple[str, ...] = (
-        "thank you", "thanks for watching", "thank you for watching", "you", "bye", "so",
-        "subtitles by the amara org community",
-    )  # fmt: skip
+    ignore_phrases: tuple[str, ...] = ("thank you", "thanks for watching", "you", "bye", "so",
+        "thank you for watching", "subtitles by the amara org community")  # fmt: skip
     """Whole transcripts Whisper makes up on silence and noise (compared without case and
     punctuation); dropped, never run as commands."""
     nonspeech_events: tuple[str, ...] = ("BGM", "Applause", "Laughter", "Cry", "Sneeze", "Cough")
