@@ -186,7 +186,7 @@ def doubts(
     if asked is not None:
         extra = sorted(moving - asked)
         if extra:
-            problems.append(f"the instruction does not mention {_join(extra, obs)}; plan only "
+            problems.append(f"the instruction does not ask to move {_join(extra, obs)}; plan only "
                             "what it asks for and leave everything else where it is")  # fmt: skip
     for i, step in enumerate(plan.steps, 1):
         implied = step_clause(step, labels)

@@ -99,7 +99,7 @@ def test_a_goal_moving_what_the_user_never_mentioned_goes_back_to_the_planner(se
     assert [s.args[0] for s in plan.steps] == ["banana"]
     assert len(server.requests) == 2
     flagged = last_user(server)
-    assert "does not mention the apple" in flagged and "Check your plan" in flagged
+    assert "does not ask to move the apple" in flagged and "Check your plan" in flagged
 
 
 def test_moves_of_unmentioned_objects_that_the_planner_insists_on_are_left_out(server):
