@@ -230,7 +230,7 @@ def judge(plan: Plan, obs: Observation, view: View = DEFAULT_VIEW) -> tuple[list
             problems = [f"I can't see the {missing.group(1).replace('_', ' ')} any more"
                         if missing else str(exc)]  # fmt: skip
         if problems:
-            wrong += problems
+            wrong += [p for p in problems if p not in wrong]  # the parser's goal may repeat it
         else:
             right.append(describe_clause(clause, obs))
     return wrong, right
