@@ -126,10 +126,13 @@ def _parse_step(i: int, raw: Any, labels: Labels) -> Step:
     args = raw.get("args") or []
     if not isinstance(args, list) or len(args) > 4 or not all(isinstance(a, str) for a in args):
         raise Malformed(f'step {i}: "args" must be a list of object labels (strings)')
-    named = []
+    named, views = [], []
     for a in args:
         found = labels.find(a) if a.strip().lower() not in SIDES else None
         named.append(found.label if found is not None else clip(a.strip(), MAX_ARG))
+        views.append(found)
+    if skill == "stack_on" and len(views) == 2 and views[1] is not None and views[1].is_container:
+        skill = "pick_place"  # 'stacked' on a plate or into a box is put in/on it
     text = _string(raw, "text", f"step {i}: ") or (step_text(skill, tuple(named)) if skill else "")
     if not text:
         raise Malformed(f'step {i} has no "skill"')

@@ -144,6 +144,12 @@ def test_labels_are_grounded_leniently_and_unknown_ones_corrected(server):
     assert 'names "kiwi", which is not in the scene list' in last_user(server)
 
 
+def test_stacking_onto_a_container_is_putting_it_in(server):
+    server.enqueue(reply([("stack_on", "banana", "red plate")], [("on", ["banana"], "red plate")]))
+    plan = brain(server).plan("Put the banana on the red plate.", BEFORE)
+    assert plan.steps[0].skill == "pick_place" and plan.steps[0].text.startswith("Put the banana")
+
+
 def test_the_planner_request_carries_a_schema_over_the_labels_in_view(server):
     server.enqueue(BANANA_PLAN)
     brain(server).plan("Put the banana on the red plate.", BEFORE)
