@@ -86,8 +86,10 @@ def test_sandbox_fills_in_the_optional_side() -> None:
     assert call.args == ("apple", "cup", "")
     (call,) = sandbox.parse_program('vlamove.put_near("apple", "cup", side="left")')
     assert call.args == ("apple", "cup", "left")
-    with pytest.raises(sandbox.SandboxError, match="`side` must be a str literal"):
+    with pytest.raises(sandbox.SandboxError, match="`side` of .* must be a string, not a number"):
         sandbox.parse_program('vlamove.put_near("apple", "cup", 3)')
+    with pytest.raises(sandbox.SandboxError, match="must be one of \"left\", .* not 'up'"):
+        sandbox.parse_program('vlamove.put_near("apple", "cup", side="up")')
     with pytest.raises(sandbox.SandboxError, match="missing reference"):
         sandbox.parse_program('vlamove.put_near("apple")')
 

@@ -20,3 +20,15 @@ SKILL_API: dict[str, str] = {
 }
 """Object arguments are phrases naming what the camera sees: 'apple', 'red plate',
 'letter A block', 'hexagon block'."""
+
+PARAMETER_KINDS: dict[str, str] = {
+    "obj": "phrase",
+    "target": "phrase",
+    "base": "phrase",
+    "reference": "phrase",
+    "side": "side",
+    "text": "sentence",
+}
+"""What each skill parameter takes (skills/sandbox.py checks every argument against it):
+'phrase' a non-blank string naming an object, 'side' one of knowledge.geometry.SIDES or "" (any
+side), 'sentence' a string to say. No skill takes numbers or booleans."""

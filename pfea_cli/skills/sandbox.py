@@ -2,23 +2,27 @@
 
 Generated code is never exec'd, eval'd or compiled. It is parsed with `ast`, and only a flat
 sequence of calls `vlamove.<skill>(literal, ...)` / `say("...")` is accepted, where `<skill>` is a
-name in `SKILL_API` and every argument is a str/int/float/bool literal. Anything else (imports,
-names, attribute chains, loops, lambdas, comprehensions, f-strings, subscripts, `**kw`, dunder
-strings, calls nested in arguments ...) is rejected with a one-line reason that the loop feeds back
-to the converter. Only after the whole program passes are the skills called, in order, stopping
-at the first failure.
+name in `SKILL_API` and every argument is a short string or small finite number literal of the
+kind its parameter takes (`PARAMETER_KINDS`: an object phrase, a side, a sentence). Anything else
+(imports, names, attribute chains, loops, lambdas, comprehensions, f-strings, subscripts, `**kw`,
+dunder strings, calls nested in arguments, a number where an object is named ...) is rejected with
+a one-line reason that the loop feeds back to the converter. Only after the whole program passes
+are the skills called, in order, stopping at the first failure; an exception a skill raises ends
+the program as that call's failed SkillResult.
 """
 
 from __future__ import annotations
 
 import ast
 import logging
+import math
 import re
 from dataclasses import dataclass
 from typing import Any
 
+from pfea_cli.knowledge.geometry import SIDES
 from pfea_cli.messages import SkillResult
-from pfea_cli.skills.api import SKILL_API
+from pfea_cli.skills.api import PARAMETER_KINDS, SKILL_API
 
 log = logging.getLogger(__name__)
 
@@ -28,6 +32,11 @@ MAX_SOURCE_CHARS = 4000
 """Longer sources are refused before parsing (deeply nested input can exhaust the parser)."""
 MAX_STRING_CHARS = 200
 """Longest string literal accepted: object phrases and spoken sentences are short."""
+MAX_NUMBER = 1e6
+"""Largest magnitude of a number literal; inf, nan and 4,000-digit integers never get through
+(they break JSON output and arithmetic downstream)."""
+MAX_ERROR_CHARS = 200
+"""A skill's exception is cut to this many characters in its failed SkillResult."""
 
 _MODULE = "vlamove"
 _EXAMPLE = 'vlamove.pick_place("apple", "red plate")'
@@ -118,6 +127,10 @@ def _parameters() -> tuple[dict[str, tuple[str, ...]], dict[str, dict[str, Any]]
             names.append(pname)
             if eq:
                 given[pname] = ast.literal_eval(default)
+            if pname not in PARAMETER_KINDS:
+                raise RuntimeError(
+                    f"SKILL_API[{name!r}]: parameter {pname!r} has no PARAMETER_KINDS"
+                )
         params[name], defaults[name] = tuple(names), given
     return params, defaults
 
@@ -178,7 +191,7 @@ def _literal(node: ast.expr, line: int) -> str | int | float | bool:
         and not isinstance(node.operand.value, bool)
     ):
         number = node.operand.value
-        return -number if isinstance(node.op, ast.USub) else number
+        return _number(-number if isinstance(node.op, ast.USub) else number, line)
     # (bool is an int; the parser makes no other subclasses of these)
     if not isinstance(node, ast.Constant) or not isinstance(node.value, (str, int, float)):
         if isinstance(node, ast.Constant):
@@ -197,7 +210,41 @@ def _literal(node: ast.expr, line: int) -> str | int | float | bool:
             )
         if not value.isprintable():
             raise SandboxError(f"line {line}: strings may not contain control characters")
+        return value
+    return value if isinstance(value, bool) else _number(value, line)
+
+
+def _number(value: int | float, line: int) -> int | float:
+    # Compared, never printed: str() of a 4,000-digit int raises.
+    if (isinstance(value, float) and not math.isfinite(value)) or abs(value) > MAX_NUMBER:
+        raise SandboxError(
+            f"line {line}: number literals must be finite and at most {MAX_NUMBER:,.0f} in size"
+        )
     return value
+
+
+def _kind(value: object) -> str:
+    if isinstance(value, bool):
+        return "a boolean"
+    return "a string" if isinstance(value, str) else "a number"
+
+
+def _short(text: str, limit: int = 40) -> str:
+    return repr(text if len(text) <= limit else text[:limit] + "…")
+
+
+def _check_kind(param: str, value: object, signature: str, line: int) -> None:
+    """Each argument is what its parameter takes (PARAMETER_KINDS): a number is no object."""
+    kind = PARAMETER_KINDS[param]
+    where = f"line {line}: `{param}` of {signature}"
+    if not isinstance(value, str):
+        wanted = {"phrase": 'a string naming an object, e.g. "apple"', "side": "a string"}
+        raise SandboxError(f"{where} must be {wanted.get(kind, 'a string')}, not {_kind(value)}")
+    if kind == "phrase" and not value.strip():
+        raise SandboxError(f'{where} must name an object, e.g. "apple"; it is empty')
+    if kind == "side" and value.strip().lower() not in ("", *SIDES):
+        allowed = ", ".join(f'"{s}"' for s in SIDES)
+        raise SandboxError(f'{where} must be one of {allowed} or "" (any), not {_short(value)}')
 
 
 def _check_call(call: ast.Call, line: int) -> SkillCall:
@@ -221,15 +268,12 @@ def _check_call(call: ast.Call, line: int) -> SkillCall:
             raise SandboxError(f"line {line}: `{kw.arg}` is given twice: {signature}")
         bound[kw.arg] = _literal(kw.value, line)
     for p, default in DEFAULTS[skill].items():
-        if p not in bound:
-            bound[p] = default
-        elif type(bound[p]) is not type(default):
-            raise SandboxError(
-                f"line {line}: `{p}` must be a {type(default).__name__} literal: {signature}"
-            )
+        bound.setdefault(p, default)
     missing = [p for p in params if p not in bound]
     if missing:
         raise SandboxError(f"line {line}: {skill} is missing {', '.join(missing)}: {signature}")
+    for p in params:
+        _check_kind(p, bound[p], signature, line)
     return SkillCall(skill=skill, args=tuple(bound[p] for p in params), line=line)
 
 
@@ -272,14 +316,19 @@ def run_program(source: str, skills: Any, max_calls: int = MAX_CALLS) -> list[Sk
 
     `skills` has one method per SKILL_API name returning a SkillResult. Execution stops after
     the first result with ok=False; the results so far (that one included) are returned. A
-    rejected program raises SandboxError before any skill is called. Exceptions a skill raises
-    propagate unchanged.
+    rejected program raises SandboxError before any skill is called. An exception a skill raises
+    becomes that call's failed SkillResult (logged with its traceback), so no generated program
+    can end the loop with a traceback.
     """
     calls = parse_program(source, max_calls=max_calls)
     results: list[SkillResult] = []
     for call in calls:
         method = getattr(skills, call.skill)
-        result = method(*call.args)
+        try:
+            result = method(*call.args)
+        except Exception as exc:  # a skill bug or a device error must not end the run
+            log.warning("line %d: %s raised", call.line, call.skill, exc_info=True)
+            result = SkillResult(call.skill, call.args, False, _crash(call.skill, exc))
         if not isinstance(result, SkillResult):
             raise TypeError(
                 f"skill {call.skill} returned {type(result).__name__}; it must return SkillResult"
@@ -290,3 +339,11 @@ def run_program(source: str, skills: Any, max_calls: int = MAX_CALLS) -> list[Sk
             log.info("%s failed, skipping the rest of the program: %s", call.skill, result.message)
             break
     return results
+
+
+def _crash(skill: str, exc: Exception) -> str:
+    """One line saying which skill broke and how (cut to MAX_ERROR_CHARS)."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    if len(text) > MAX_ERROR_CHARS:
+        text = text[: MAX_ERROR_CHARS - 1] + "…"
+    return f"{skill} failed unexpectedly ({type(exc).__name__}: {text})"

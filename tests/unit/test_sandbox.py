@@ -28,6 +28,9 @@ class RecordingSkills:
     def stack_on(self, obj, base):
         return self._record("stack_on", obj, base)
 
+    def put_near(self, obj, reference, side=""):
+        return self._record("put_near", obj, reference, side)
+
     def pick(self, obj):
         return self._record("pick", obj)
 
@@ -236,3 +239,112 @@ def test_no_exec_eval_or_compile_in_the_sandbox():
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
     }
     assert not called & {"exec", "eval", "compile", "__import__"}
+
+
+# ---------------------------------------------------------- issue 15 items 2 and 3: argument kinds
+
+
+CONFUSED = {
+    # a number or boolean where a skill names an object (each raised AttributeError in grounding)
+    "pick int": "vlamove.pick(5)",
+    "pick bool": "vlamove.pick(True)",
+    "pick_place ints": "vlamove.pick_place(0, 0)",
+    "stack_on floats": "vlamove.stack_on(1e9, -1e9)",
+    "stack_on small floats": "vlamove.stack_on(1.5, -2.0)",
+    "place keyword number": "vlamove.place(target=3)",
+    "put_near number reference": 'vlamove.put_near("apple", 7)',
+    "put_near number side": 'vlamove.put_near("apple", "cup", 3)',
+    "put_near bool side": 'vlamove.put_near("apple", "cup", side=False)',
+    "put_near unknown side": 'vlamove.put_near("apple", "cup", side="up")',
+    "put_near sentence side": 'vlamove.put_near("apple", "cup", side="to the north")',
+    "empty phrase": 'vlamove.pick("")',
+    "blank phrase": 'vlamove.pick_place("apple", "   ")',
+    "say number": "say(42)",
+    "say bool": "say(True)",
+    # numbers that break JSON output or arithmetic
+    "huge hex int": "say(0x" + "f" * 3900 + ")",
+    "huge decimal int": "say(" + "9" * 3000 + ")",
+    "inf float": "say(1e309)",
+    "minus inf": "say(-1e309)",
+    "big float": "say(1e300)",
+}
+
+
+@pytest.mark.parametrize("name", sorted(CONFUSED))
+def test_arguments_of_the_wrong_kind_are_refused(name):
+    skills = RecordingSkills()
+    with pytest.raises(SandboxError) as info:
+        run_program("vlamove.home()\n" + CONFUSED[name], skills)
+    reason = info.value.reason
+    assert reason.startswith("line 2: ") and "\n" not in reason and len(reason) < 300
+    assert skills.calls == []
+
+
+def test_kind_reasons_name_the_parameter_and_the_fix():
+    def reason(src: str) -> str:
+        with pytest.raises(SandboxError) as info:
+            parse_program(src)
+        return info.value.reason
+
+    assert reason("vlamove.pick(5)") == (
+        'line 1: `obj` of vlamove.pick(obj) must be a string naming an object, e.g. "apple", '
+        "not a number"
+    )
+    assert "`target` of vlamove.pick_place(obj, target)" in reason('vlamove.pick_place("a", 0)')
+    assert "not a boolean" in reason("vlamove.pick(False)")
+    assert '"left", "right", "front", "behind" or "" (any)' in reason(
+        'vlamove.put_near("a", "b", "up")'
+    )
+    assert "`text` of say(text) must be a string" in reason("say(3)")
+    assert "finite and at most 1,000,000" in reason("say(1e309)")
+    # a long wrong side is cut, not echoed whole
+    assert len(reason('vlamove.put_near("a", "b", "' + "x" * 190 + '")')) < 200
+
+
+def test_good_sides_and_sentences_pass():
+    for side in ("", "left", "Right", " front ", "behind"):
+        call = parse_program(f'vlamove.put_near("apple", "cup", side="{side}")')[0]
+        assert call.args[2] == side
+    assert parse_program('say("")')[0].args == ("",)
+    assert parse_program('say("[red] is a colour, [/x] is not markup")')[0].skill == "say"
+
+
+def test_every_parameter_has_a_kind():
+    from pfea_cli.skills.api import PARAMETER_KINDS
+
+    for params in sandbox.PARAMETERS.values():
+        assert set(params) <= set(PARAMETER_KINDS)
+    assert set(PARAMETER_KINDS.values()) == {"phrase", "side", "sentence"}
+
+
+def test_number_literals_are_bounded():
+    assert sandbox._literal(parse_expr("-1000000"), 1) == -1_000_000
+    assert sandbox._literal(parse_expr("0.001"), 1) == 0.001
+    for text in ("1000001", "-1e7", "1e309", "-1e309", "0x" + "f" * 100):
+        with pytest.raises(SandboxError, match="finite"):
+            sandbox._literal(parse_expr(text), 1)
+
+
+class Exploding(RecordingSkills):
+    """Skills that raise what a buggy skill or a broken device would."""
+
+    def pick(self, obj):
+        self.calls.append(("pick", (obj,)))
+        raise AttributeError("'int' object has no attribute 'strip'")
+
+    def home(self):
+        self.calls.append(("home", ()))
+        raise RuntimeError("line one\nline two " + "x" * 1000)
+
+
+def test_an_exception_in_a_skill_is_a_failed_result_and_stops_the_program():
+    skills = Exploding()
+    results = run_program('vlamove.pick_place("a", "b")\nvlamove.pick("apple")\nsay("x")', skills)
+    assert [(r.skill, r.ok) for r in results] == [("pick_place", True), ("pick", False)]
+    assert results[1].args == ("apple",)
+    assert results[1].message == (
+        "pick failed unexpectedly (AttributeError: 'int' object has no attribute 'strip')"
+    )
+    assert [c[0] for c in skills.calls] == ["pick_place", "pick"]  # say never ran
+    (home,) = run_program("vlamove.home()", skills)
+    assert not home.ok and "\n" not in home.message and len(home.message) < 260
