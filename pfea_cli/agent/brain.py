@@ -15,6 +15,11 @@ from pfea_cli.messages import Observation, Plan, Program, Step, Verdict
 class BrainError(RuntimeError):
     """The brain could not produce a usable answer (unreachable LLM, malformed output ...)."""
 
+    def __init__(self, message: str, *, replies: tuple[str, ...] = ()) -> None:
+        super().__init__(message)
+        self.replies = replies
+        """The unusable replies, last one last (the loop records a refused converter reply)."""
+
 
 class Brain(Protocol):
     name: str

@@ -24,12 +24,25 @@ Report = Callable[[str], None]
 Ask = Callable[[str], "str | None"]
 
 
+@dataclass(frozen=True)
+class Refusal:
+    """A step whose program did not run: the code refused (or the converter's last reply) and
+    why."""
+
+    step: int
+    """1-based step number."""
+    code: str
+    reason: str
+
+
 @dataclass
 class Attempt:
     plan: Plan
     programs: list[Program] = field(default_factory=list)
+    """Programs that passed the sandbox and ran."""
     results: list[SkillResult] = field(default_factory=list)
     verdict: Verdict | None = None
+    refused: list[Refusal] = field(default_factory=list)
 
 
 @dataclass
@@ -63,6 +76,9 @@ class RunResult:
                         "message": a.plan.message,
                     },
                     "programs": [p.source for p in a.programs],
+                    "refused": [
+                        {"step": r.step, "code": r.code, "reason": r.reason} for r in a.refused
+                    ],
                     "results": [
                         {"skill": r.skill, "args": list(r.args), "ok": r.ok, "message": r.message}
                         for r in a.results
@@ -268,39 +284,14 @@ class AgentLoop:
         self, result: RunResult, attempt: Attempt, obs: Observation, feedback: str
     ) -> None:
         n = len(attempt.plan.steps)
-        for i, step in enumerate(attempt.plan.steps):
+        for i in range(n):
             if self.stopped:
                 return
-            try:
-                program: Program = self._think(
-                    result, "convert", lambda b: b.convert(step, i, obs, feedback)
-                )
-            except BrainError as exc:
-                self.report(f"Step {i + 1} of {n}: I could not turn it into code ({exc}).")
+            ran = self._run_step(result, attempt, i, obs, feedback)
+            if ran is None:
                 continue
-            results = None
-            for retry in (0, 1):
-                try:
-                    results = self._timed(
-                        result, "execute", lambda: run_program(program.source, self.skills)
-                    )
-                    break
-                except SandboxError as exc:
-                    reason = exc.reason
-                    log.info("sandbox rejected step %d: %s", i + 1, reason)
-                    if retry:
-                        self.report(f"Step {i + 1} of {n}: refused unsafe code ({reason}).")
-                        break
-                    try:
-                        program = self._think(
-                            result, "convert", lambda b: b.convert(step, i, obs, reason)
-                        )
-                    except BrainError as exc2:
-                        self.report(f"Step {i + 1} of {n}: I could not turn it into code ({exc2}).")
-                        break
+            program, results = ran
             attempt.programs.append(program)
-            if results is None:
-                continue
             attempt.results += results
             failed = next((r for r in results if not r.ok), None)
             if failed is not None:
@@ -309,6 +300,33 @@ class AgentLoop:
                 last = [r for r in results if r.skill != "say"]
                 msg = last[-1].message if last else program.reply
                 self.report(f"Step {i + 1} of {n}: {msg[:1].upper() + msg[1:]}.")
+
+    def _run_step(
+        self, result: RunResult, attempt: Attempt, i: int, obs: Observation, feedback: str
+    ) -> tuple[Program, list[SkillResult]] | None:
+        """Convert step i and run it through the sandbox, once more with the refusal's reason
+        when the sandbox refuses it; what ran, or None (each refusal is kept in `attempt`)."""
+        step, n = attempt.plan.steps[i], len(attempt.plan.steps)
+        for _ in (0, 1):  # the converter's code, and once more after a refusal
+            try:
+                program: Program = self._think(
+                    result, "convert", lambda b: b.convert(step, i, obs, feedback)
+                )
+            except BrainError as exc:
+                replies = getattr(exc, "replies", ())
+                attempt.refused.append(Refusal(i + 1, replies[-1] if replies else "", str(exc)))
+                self.report(f"Step {i + 1} of {n}: I could not turn it into code ({exc}).")
+                return None
+            try:
+                return program, self._timed(
+                    result, "execute", lambda: run_program(program.source, self.skills)
+                )
+            except SandboxError as refused:
+                feedback = refused.reason
+                attempt.refused.append(Refusal(i + 1, program.source, feedback))
+                log.info("sandbox rejected step %d: %s", i + 1, feedback)
+        self.report(f"Step {i + 1} of {n}: refused unsafe code ({feedback}).")
+        return None
 
     def stop(self) -> None:
         self.stopped = True

@@ -193,7 +193,8 @@ class OpenAIBrain:
             ]
         raise BrainError(
             f"the {role}'s reply was unusable twice ({reason}); try another [llm] model, "
-            f'or [agent] brain = "rules"'
+            f'or [agent] brain = "rules"',
+            replies=tuple(m.text for m in messages if m.role == "assistant"),
         )
 
     def plan(self, instruction: str, obs: Observation, feedback: str = "") -> Plan:
