@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from collections.abc import Callable
 from typing import Annotated, Any
 
 import typer
-from rich.markup import escape
 
 from pfea_cli import config as config_mod
 from pfea_cli.cli import common as cli_common
-from pfea_cli.cli.common import GuiFlag, SeedOption, UserError, console, default
+from pfea_cli.cli.common import GuiFlag, SeedOption, UserError, console, default, plain
 from pfea_cli.sim.banner import quiet_stdout
 
 Text = str | None
@@ -151,14 +149,15 @@ def _where(cfg: config_mod.Config, scene: int, seed: int, rehearse: bool) -> str
 
 def _print_header(where: str, brain: str, instruction: str) -> None:
     console.print(
-        f"[bold]{where}[/bold], brain [bold]{brain}[/bold]: {escape(instruction)}", highlight=False
+        f"[bold]{plain(where)}[/bold], brain [bold]{plain(brain)}[/bold]: {plain(instruction)}",
+        highlight=False,
     )
 
 
 def _reporter(as_json: bool) -> Callable[[str], None]:
     def report(line: str) -> None:
         if not as_json:
-            console.print(f"[cyan]pfea[/cyan] {escape(line)}", highlight=False)
+            console.print(f"[cyan]pfea[/cyan] {plain(line)}", highlight=False)
 
     return report
 
@@ -168,13 +167,13 @@ def _print_json(result: Any, scene: int, seed: int, problems: list[str] | None, 
     out["scene"], out["seed"] = scene, seed
     out["true_goal"] = None if problems is None else {"holds": not problems, "problems": problems}
     out["exit_success"] = ok
-    typer.echo(json.dumps(out))
+    typer.echo(cli_common.strict_json(out))
 
 
 def _print_text(result: Any, problems: list[str] | None, ok: bool) -> None:
     if problems:
         console.print(
-            f"[yellow]simulator truth disagrees:[/yellow] {escape('; '.join(problems))}",
+            f"[yellow]simulator truth disagrees:[/yellow] {plain('; '.join(problems))}",
             highlight=False,
         )
     status = "[green]success[/green]" if ok else "[red]not done[/red]"
@@ -188,10 +187,10 @@ def _asker(yes: bool, as_json: bool) -> Callable[[str], str | None] | None:
 
         def accept(question: str) -> str:
             if not as_json:
-                console.print(f"[cyan]pfea[/cyan] {escape(question)} [dim]yes (--yes)[/dim]")
+                console.print(f"[cyan]pfea[/cyan] {plain(question)} [dim]yes (--yes)[/dim]")
             return "yes"
 
         return accept
     if as_json or not sys.stdin.isatty():
         return None
-    return lambda question: console.input(f"[cyan]pfea[/cyan] {escape(question)} ").strip() or None
+    return lambda question: console.input(f"[cyan]pfea[/cyan] {plain(question)} ").strip() or None

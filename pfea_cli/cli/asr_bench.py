@@ -3,18 +3,16 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from rich.markup import escape
 from rich.table import Table
 
 from pfea_cli import config as config_mod
 from pfea_cli.cli import common as cli_common
-from pfea_cli.cli.common import default
+from pfea_cli.cli.common import default, plain
 
 console = cli_common.console
 
@@ -85,16 +83,16 @@ def asr_bench(
         with shown.status("transcribing ...") as live:
 
             def progress(line: str) -> None:
-                shown.log(escape(line))
-                live.update(escape(line))
+                shown.log(plain(line))
+                live.update(plain(line))
 
             rows = bench.run(cfg, transcriber, commands, voices, snr, noise, cache_dir, progress)
     if as_json:
         out = [r.to_json() for r in bench.iter_table(rows)]
-        typer.echo(json.dumps({"model": cfg.asr.model, "noise": noise, "rows": out}))
+        typer.echo(cli_common.strict_json({"model": cfg.asr.model, "noise": noise, "rows": out}))
         return
     console.print(
-        f"{len(commands)} commands, {cfg.asr.engine} {escape(cfg.asr.model)}, {noise} noise, "
+        f"{len(commands)} commands, {plain(cfg.asr.engine)} {plain(cfg.asr.model)}, {noise} noise, "
         f"{bench.LEAD_S} s lead / {bench.TRAIL_S} s trail; WER of what passes the gate; "
         "right = acted with the clean text's plan; wrong = acted on another plan; refused = "
         "no steps, nothing moved; asked (ok) = asked back (and a yes would be right)"
@@ -109,7 +107,7 @@ def _table(rows: Any) -> Table:
     for r in rows:
         table.add_row(
             "on" if r.bias else "off",
-            r.voice,
+            plain(r.voice),
             "all" if math.isnan(r.snr_db) else f"{r.snr_db:.0f}",
             str(r.n),
             f"{r.wer:.1%}",
@@ -128,7 +126,7 @@ def _print_misheard(rows: Any) -> None:
         for cid, text, heard in r.misheard:
             bias = "on" if r.bias else "off"
             console.print(
-                f"[dim]{bias} {r.voice} {r.snr_db:.0f} dB {cid}:[/dim] "
-                f"{escape(text)} -> {escape(heard)}",
+                f"[dim]{bias} {plain(r.voice)} {r.snr_db:.0f} dB {plain(cid)}:[/dim] "
+                f"{plain(text)} -> {plain(heard)}",
                 highlight=False,
             )

@@ -77,7 +77,7 @@ def bench(
     rate = 60 * len(records) / max(wall, 1e-9)
     console.print(f"{len(records)} episodes in {wall:.0f} s ({rate:.1f} episodes/min)")
     for kind, path in paths.items():
-        console.print(f"{kind}: {path}", highlight=False)
+        console.print(f"{kind}: {cli_common.plain(path)}", highlight=False)
 
 
 def _run_with_progress(

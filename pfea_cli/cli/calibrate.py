@@ -5,10 +5,9 @@ from __future__ import annotations
 from typing import Annotated
 
 import typer
-from rich.markup import escape
 
 from pfea_cli.cli import common as cli_common
-from pfea_cli.cli.common import UserError, console
+from pfea_cli.cli.common import UserError, console, plain
 
 TOLERANCE_MM = 5.0
 TOLERANCE_DEG = 1.0
@@ -53,7 +52,7 @@ def calibrate(
     r = run.result
     console.print(
         f"board seen in {run.detected} of {run.tried} poses; consistency "
-        f"{r.translation_error_mm:.2f} mm / {r.rotation_error_deg:.3f} deg; wrote {escape(out)}",
+        f"{r.translation_error_mm:.2f} mm / {r.rotation_error_deg:.3f} deg; wrote {plain(out)}",
         highlight=False,
     )
     if error is not None:
@@ -66,7 +65,7 @@ def calibrate(
             highlight=False,
         )
         raise typer.Exit(0 if ok else 1)
-    console.print(escape(f'use it: [camera] extrinsics_file = "{out}"'), highlight=False)
+    console.print(plain(f'use it: [camera] extrinsics_file = "{out}"'), highlight=False)
 
 
 def _calibrate_real(cfg, spec, targets, yes: bool):

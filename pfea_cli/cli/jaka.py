@@ -5,11 +5,10 @@ from __future__ import annotations
 from typing import Annotated, Any
 
 import typer
-from rich.markup import escape
 
 from pfea_cli import config as config_mod
 from pfea_cli.cli import common as cli_common
-from pfea_cli.cli.common import default
+from pfea_cli.cli.common import default, plain
 from pfea_cli.emulator.jaka_emulator import LOOPBACK, JakaEmulator
 
 console = cli_common.console
@@ -77,7 +76,7 @@ def jaka_emulator(
         cli_common.fail(str(exc))
     emu.start()
     console.print(
-        f"JAKA emulator listening on {emu.host}:{emu.command_port} "
+        f"JAKA emulator listening on {plain(emu.host)}:{emu.command_port} "
         f"(state stream on {emu.state_port}); point \\[jaka] host/command_port at it. "
         "Ctrl-C stops it."
     )
@@ -104,7 +103,7 @@ def _sim_backend(cfg: config_mod.Config, scene: int, seed: int, frames: str | No
         cli_common.fail(str(exc), code=2)
     if calibration is not None:
         console.print(
-            escape(
+            plain(
                 f"frames in {frames}; the sim camera's true extrinsics are in {calibration} "
                 f"(pfea run --arm jaka --frames {frames} --calibration {calibration})"
             ),

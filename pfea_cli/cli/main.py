@@ -10,7 +10,6 @@ from collections.abc import Callable
 from typing import Annotated, Any
 
 import typer
-from rich.markup import escape
 
 from pfea_cli.cli import agent, asr_bench, bench, calibrate, jaka, perception, sim, sim_bench, voice
 from pfea_cli.cli import common as cli_common
@@ -74,7 +73,7 @@ def main() -> None:
     try:
         app()
     except cli_common.UserError as exc:
-        cli_common.console_err.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
+        cli_common.console_err.print(f"[red]error:[/red] {cli_common.plain(exc)}", highlight=False)
         sys.exit(2 if exc.usage else 1)
 
 

@@ -2,17 +2,15 @@
 
 from __future__ import annotations
 
-import json
 import math
 from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.markup import escape
 from rich.table import Table
 
 from pfea_cli import config as config_mod
 from pfea_cli.cli import common as cli_common
-from pfea_cli.cli.common import default
+from pfea_cli.cli.common import default, plain
 
 if TYPE_CHECKING:
     from pfea_cli.bench.perception import BenchResult
@@ -70,7 +68,7 @@ def perception_bench(
     with cli_common.user_errors(*errors):
         result = bench(cfg, ids, seeds)
     if as_json:
-        console.print_json(json.dumps(result.to_json(ids, seeds)))
+        cli_common.print_json(result.to_json(ids, seeds))
     else:
         _render(result, ids, seeds, show_failures)
 
@@ -83,7 +81,7 @@ def _render(result: BenchResult, ids: list[int], seeds: int, show_failures: bool
     rows = sorted(result.categories.items())
     for name, c in [*rows, ("all", result.total)]:
         table.add_row(
-            name,
+            plain(name),
             str(c.queries),
             f"{c.precision:.2f}",
             f"{c.recall:.2f}",
@@ -98,7 +96,7 @@ def _render(result: BenchResult, ids: list[int], seeds: int, show_failures: bool
     if result.failures:
         if show_failures:
             for line in result.failures:
-                console.print(f"  {escape(line)}")
+                console.print(f"  {plain(line)}")
         else:
             n = len(result.failures)
             console.print(f"{n} wrong or missing answers (--failures lists them)")

@@ -3,17 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from pathlib import Path
 from typing import Annotated, Any
 
 import typer
-from rich.markup import escape
 from rich.table import Table
 
 from pfea_cli.cli import common as cli_common
-from pfea_cli.cli.common import GuiFlag, JsonFlag, SeedOption
+from pfea_cli.cli.common import GuiFlag, JsonFlag, SeedOption, plain
 
 console = cli_common.console
 
@@ -78,13 +76,13 @@ def scenes(as_json: JsonFlag = False) -> None:
 
     rows = list(all_scenes().values())
     if as_json:
-        console.print_json(json.dumps([dataclasses.asdict(s) for s in rows]))
+        cli_common.print_json([dataclasses.asdict(s) for s in rows])
         return
     table = Table(title=f"{len(rows)} scenes")
     for col in ("id", "name", "kind", "objects"):
         table.add_column(col, overflow="fold")
     for s in rows:
-        table.add_row(str(s.id), s.name, s.kind, ", ".join(s.objects))
+        table.add_row(str(s.id), plain(s.name), plain(s.kind), plain(", ".join(s.objects)))
     console.print(table)
 
 
@@ -92,14 +90,15 @@ def tasks(file: TaskFile = None, as_json: JsonFlag = False) -> None:
     """List tasks: id, scene, prompted, type, instruction and goal."""
     rows = _load_tasks(file)
     if as_json:
-        console.print_json(json.dumps([_task_dict(t) for t in rows]))
+        cli_common.print_json([_task_dict(t) for t in rows])
         return
     table = Table(title=f"{len(rows)} tasks")
     for col in ("id", "scene", "prompted", "type", "instruction", "goal"):
         table.add_column(col, overflow="fold")
     for t in rows:
         prompted = "yes" if t.prompted else "no"
-        table.add_row(t.id, str(t.scene), prompted, t.type, t.instruction, goal_summary(t.goal))
+        cells = (t.id, str(t.scene), prompted, t.type, t.instruction, goal_summary(t.goal))
+        table.add_row(*map(plain, cells))
     console.print(table)
 
 
@@ -128,7 +127,8 @@ def oracle(
     task = _find_task(task_id, file)
     cfg = cli_common.load_config()
     console.print(
-        f"[bold]{task.id}[/bold] (scene {task.scene}, seed {seed}): {escape(task.instruction)}"
+        f"[bold]{plain(task.id)}[/bold] (scene {task.scene}, seed {seed}): "
+        f"{plain(task.instruction)}"
     )
     errors = (SceneError, CatalogError, PerceptionError, GoalError, RuntimeError)
     with cli_common.user_errors(*errors):
@@ -136,13 +136,13 @@ def oracle(
             t0 = time.perf_counter()
             for r in run_oracle(rig, task):
                 mark = "[green]ok[/green]" if r.ok else "[red]failed[/red]"
-                args = escape(", ".join(map(repr, r.args)))
-                console.print(f"  {mark} {r.skill}({args}): {escape(r.message)}")
+                args = plain(", ".join(map(repr, r.args)))
+                console.print(f"  {mark} {plain(r.skill)}({args}): {plain(r.message)}")
             problems = rig.goal_problems(task.goal)
             console.print(f"  [dim]{time.perf_counter() - t0:.1f} s wall[/dim]")
             if gui and console.is_terminal:
                 typer.prompt("press Enter to close the window", default="", show_default=False)
     if problems:
-        console.print("[red]goal does not hold:[/red] " + escape("; ".join(problems)))
+        console.print("[red]goal does not hold:[/red] " + plain("; ".join(problems)))
         raise typer.Exit(1)
-    console.print(f"[green]goal holds:[/green] {escape(goal_summary(task.goal))}")
+    console.print(f"[green]goal holds:[/green] {plain(goal_summary(task.goal))}")

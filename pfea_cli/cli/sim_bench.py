@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from typing import Annotated, Any
 
 import typer
-from rich.markup import escape
 from rich.table import Table
 
 from pfea_cli.cli import common as cli_common
-from pfea_cli.cli.common import JsonFlag, UserError, console
+from pfea_cli.cli.common import JsonFlag, UserError, console, plain
 
 COLUMNS = (
     "seed",
@@ -49,7 +47,7 @@ def sim_bench(
     except SimSpeedError as exc:
         raise UserError(str(exc), usage=True) from None
     if as_json:
-        console.print_json(json.dumps(summary))
+        cli_common.print_json(summary)
     else:
         _render(summary, trials)
 
@@ -57,7 +55,7 @@ def sim_bench(
 def _render(summary: dict[str, Any], trials: int) -> None:
     call = summary["call"]
     title = f"scene {summary['scene']}: {call[0]}({', '.join(map(repr, call[1:]))}), DIRECT mode"
-    table = Table(title=escape(title))
+    table = Table(title=plain(title))
     for col in COLUMNS:
         table.add_column(col, justify="right")
     for r in summary["trials"]:
@@ -80,4 +78,4 @@ def _render(summary: dict[str, Any], trials: int) -> None:
     )
     for r in summary["trials"]:
         if not r["ok"]:
-            console.print(f"[red]seed {r['seed']} failed:[/red] {escape(r['message'])}")
+            console.print(f"[red]seed {r['seed']} failed:[/red] {plain(r['message'])}")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import signal
 import time
 from collections.abc import Iterator
@@ -12,12 +11,11 @@ from types import SimpleNamespace
 from typing import Annotated, Any
 
 import typer
-from rich.markup import escape
 
 from pfea_cli import config as config_mod
 from pfea_cli.audio.capture import AudioError
 from pfea_cli.cli import common as cli_common
-from pfea_cli.cli.common import JsonFlag, default
+from pfea_cli.cli.common import JsonFlag, default, plain
 from pfea_cli.daemon.control import ControlError
 from pfea_cli.sim.banner import quiet_stdout
 from pfea_cli.speech.asr import AsrError
@@ -69,11 +67,11 @@ def status_line(s: Any) -> str:
     style = _STATE_STYLE.get(s.state, "white")
     thr = f"{s.threshold_dbfs:.0f}" if s.threshold_dbfs is not None else "?"
     noise = f"{s.noise_dbfs:.0f}" if s.noise_dbfs is not None else "?"
-    line = f"[{style}]{s.state:<11}[/{style}] noise {noise} dBFS, gate {thr} dBFS"
+    line = f"[{style}]{plain(s.state):<11}[/{style}] noise {noise} dBFS, gate {thr} dBFS"
     if s.heard:
-        line += f" | heard: [italic]{escape(s.heard[:60])}[/italic]"
+        line += f" | heard: [italic]{plain(s.heard[:60])}[/italic]"
     if s.last_reply:
-        line += f" | said: {escape(s.last_reply[:60])}"
+        line += f" | said: {plain(s.last_reply[:60])}"
     return line
 
 
@@ -128,8 +126,8 @@ def say(
                 sink.close()
     where = f" -> {out}" if out else ""
     console.print(
-        f"{speaker.name}: {audio.seconds:.2f} s of speech in {took:.2f} s "
-        f"({audio.seconds / max(took, 1e-6):.0f}x real time){escape(where)}"
+        f"{plain(speaker.name)}: {audio.seconds:.2f} s of speech in {took:.2f} s "
+        f"({audio.seconds / max(took, 1e-6):.0f}x real time){plain(where)}"
     )
 
 
@@ -147,7 +145,12 @@ def devices() -> None:
             k for k, v in (("input", d.is_default_input), ("output", d.is_default_output)) if v
         )
         table.add_row(
-            str(d.index), d.name, str(d.inputs), str(d.outputs), f"{d.default_rate:.0f}", mark
+            str(d.index),
+            plain(d.name),
+            str(d.inputs),
+            str(d.outputs),
+            f"{d.default_rate:.0f}",
+            mark,
         )
     console.print(table)
 
@@ -196,7 +199,7 @@ def listen(
             )
             with _shutdown_on_signals(daemon):
                 console.print(
-                    f"control socket {escape(str(socket_path(cfg.daemon)))}; "
+                    f"control socket {plain(str(socket_path(cfg.daemon)))}; "
                     "`pfea send TEXT`, `pfea stop`, `pfea shutdown`"
                 )
                 status = daemon.run()  # a microphone never ends; a --wav does
@@ -224,7 +227,7 @@ def replay(
         status = daemon.run()
     result = _replay_result(file, out, daemon.record, status)
     if as_json:
-        console.print_json(json.dumps(result))
+        cli_common.print_json(result)
     else:
         _print_replay(daemon.record, result, out)
     if not result["success"]:
@@ -260,14 +263,14 @@ def _replay_result(file: Path, out: Path, rec: Any, status: Any) -> dict[str, An
 
 def _print_replay(rec: Any, result: dict[str, Any], out: Path) -> None:
     for t, j in zip(rec.transcripts, rec.judgements):
-        why = f" [dim]({j.action}: {escape(j.reason)})[/dim]" if j.reason else ""
-        console.print(f"heard: [italic]{escape(t.text)}[/italic]{why}")
+        why = f" [dim]({j.action}: {plain(j.reason)})[/dim]" if j.reason else ""
+        console.print(f"heard: [italic]{plain(t.text)}[/italic]{why}")
     for q in rec.questions:
-        console.print(f"asked: {escape(q)}")
+        console.print(f"asked: {plain(q)}")
     for r in rec.replies:
-        console.print(f"said:  {escape(r)}")
+        console.print(f"said:  {plain(r)}")
     done = "success" if result["success"] else "not done"
-    console.print(f"{done}; replies in {escape(str(out))}")
+    console.print(f"{done}; replies in {plain(str(out))}")
 
 
 def _ask(message: dict[str, Any]) -> dict[str, Any]:
@@ -284,10 +287,10 @@ def status(as_json: JsonFlag = False) -> None:
     """What the running daemon is doing."""
     s = _ask({"cmd": "status"})["status"]
     if as_json:
-        console.print_json(json.dumps(s))
+        cli_common.print_json(s)
         return
     console.print(status_line(SimpleNamespace(**s)))
-    lat = ", ".join(f"{k} {v:.2f} s" for k, v in s["latency_s"].items())
+    lat = plain(", ".join(f"{k} {v:.2f} s" for k, v in s["latency_s"].items()))
     console.print(
         f"{s['commands']} commands, {s['utterances']} utterances, "
         f"{s['errors']} errors" + (f"; latency: {lat}" if lat else "")
