@@ -2,7 +2,8 @@
 
 `config.toml` at the repository root (shipped in the wheel too) documents every setting with these
 same defaults (a test keeps the two equal). A user file (`--config FILE` or `PFEA_CONFIG`)
-overrides any subset; an unknown section or key is an error that names it.
+overrides any subset; an unknown section or key, or a value out of its range (config_check.py),
+is a one-line ConfigError that names it.
 """
 
 from __future__ import annotations
@@ -16,9 +17,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-
-class ConfigError(ValueError):
-    """A config file is unreadable or names a key pfea does not know."""
+from pfea_cli.config_check import ConfigError, check, unreadable
 
 
 @dataclass(frozen=True)
@@ -374,7 +373,7 @@ def _build(cls: Any, data: dict[str, Any], where: str) -> Any:
                 f"unknown config key '{name}'; known keys here: {', '.join(sorted(known))}"
             )
     kwargs = {k: _coerce(v, hints[k], f"{where}.{k}" if where else k) for k, v in data.items()}
-    return cls(**kwargs)
+    return check(where, cls(**kwargs)) if where else cls(**kwargs)
 
 
 def load(path: str | os.PathLike[str] | None = None) -> Config:
@@ -387,12 +386,13 @@ def load(path: str | os.PathLike[str] | None = None) -> Config:
         raise ConfigError(f"config file {p} not found; pass --config FILE or unset PFEA_CONFIG")
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: {exc}") from None
+    except (ValueError, RecursionError, OSError) as exc:  # TOML, UTF-8, 5,000-digit ints ...
+        raise ConfigError(unreadable(p, exc)) from None
     return _build(Config, data, "")
 
 
 def replace(cfg: Config, section: str, **changes: Any) -> Config:
-    """A copy of `cfg` with some fields of one section changed (CLI flags use this)."""
-    updated = dataclasses.replace(getattr(cfg, section), **changes)
+    """A copy of `cfg` with some fields of one section changed (CLI flags use this); the
+    changed section is range-checked like a loaded one (ConfigError)."""
+    updated = check(section, dataclasses.replace(getattr(cfg, section), **changes))
     return dataclasses.replace(cfg, **{section: updated})

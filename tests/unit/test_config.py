@@ -165,3 +165,109 @@ def test_cli_config_error_is_one_line_exit_2(tmp_path: Path) -> None:
     assert r.exit_code == 2
     assert "error: [sim] must be a table" in flat(r.output)  # escaped once, shown verbatim
     assert "Traceback" not in r.output
+
+
+# ---------------------------------------------------------------- issue 15 item 5: ranges
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[arm]\nmax_speed = 0\n", "arm.max_speed must be > 0 and <= 10, got 0.0"),
+        ("[arm]\nmax_speed = -1\n", "arm.max_speed must be > 0 and <= 10, got -1.0"),
+        ("[arm]\nmax_speed = inf\n", "arm.max_speed must be a finite number, got inf"),
+        ("[arm]\nmax_joint_speed = nan\n", "arm.max_joint_speed must be a finite number, got nan"),
+        ("[camera]\nwidth = 0\n", "camera.width must be >= 16 and <= 8192, got 0"),
+        ("[camera]\nheight = 100000\n", "camera.height must be >= 16 and <= 8192, got 100000"),
+        ("[camera]\nfx = 0\n", "camera.fx must be > 0, got 0.0"),
+        ("[sim]\ntime_step_s = 0\n", "sim.time_step_s must be > 0 and <= 0.1, got 0.0"),
+        ("[sim]\nsettle_steps = -3\n", "sim.settle_steps must be >= 0 and <= 100000, got -3"),
+        ("[agent]\nmax_attempts = 0\n", "agent.max_attempts must be >= 1 and <= 100, got 0"),
+        ("[llm]\ntimeout_s = -5\n", "llm.timeout_s must be > 0, got -5.0"),
+        ("[audio]\nrate = 0\n", "audio.rate must be >= 8000 and <= 192000, got 0"),
+        ("[audio]\nchunk_s = 0\n", "audio.chunk_s must be > 0 and <= 1, got 0.0"),
+        ("[jaka]\ncommand_port = 0\n", "jaka.command_port must be >= 1 and <= 65535, got 0"),
+        (
+            "[perception]\nscore_threshold = 1.5\n",
+            "perception.score_threshold must be >= 0 and <= 1, got 1.5",
+        ),
+        ("[camera]\nnear_m = 5.0\n", "camera.near_m must be < camera.far_m, got 5.0 and 3.0"),
+        (
+            "[arm]\nworkspace_min = [0.9, 0.0, 0.0]\n",
+            "arm.workspace_min must be below arm.workspace_max on every axis, "
+            "got [0.9, 0.0, 0.0] and [0.85, 0.45, 0.6]",
+        ),
+        (
+            "[arm]\nhome = [nan, 0.0, 0.4]\n",
+            "arm.home must be a finite number, got (nan, 0.0, 0.4)",
+        ),
+    ],
+)
+def test_values_out_of_range_are_one_line_errors(tmp_path: Path, text: str, message: str) -> None:
+    with pytest.raises(ConfigError) as err:
+        config_mod.load(write(tmp_path, text))
+    assert str(err.value) == message
+
+
+def test_every_default_lies_in_its_range_and_every_number_has_one() -> None:
+    from pfea_cli import config_check
+
+    cfg = Config()
+    numeric = set()
+    for section in dataclasses.fields(cfg):
+        settings = getattr(cfg, section.name)
+        config_check.check(section.name, settings)  # the defaults pass
+        for f in dataclasses.fields(settings):
+            value = getattr(settings, f.name)
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                numeric.add(f"{section.name}.{f.name}")
+    missing = numeric - set(config_check.RANGES) - config_check.UNBOUNDED
+    assert not missing, f"give these settings a range in pfea_cli/config_check.py: {missing}"
+    assert set(config_check.RANGES) <= numeric, set(config_check.RANGES) - numeric
+    for text in config_check.RANGES.values():
+        assert config_check.conditions(text)
+
+
+def test_replace_checks_the_changed_section() -> None:
+    with pytest.raises(ConfigError, match=r"jaka\.command_port must be >= 1"):
+        config_mod.replace(Config(), "jaka", command_port=70000)
+    assert config_mod.replace(Config(), "jaka", command_port=10002).jaka.command_port == 10002
+
+
+def test_a_non_utf8_file_is_one_line(tmp_path: Path) -> None:
+    p = tmp_path / "latin1.toml"
+    p.write_bytes('[tts]\nvoice = "café"\n'.encode("latin-1"))
+    with pytest.raises(ConfigError) as err:
+        config_mod.load(p)
+    assert str(err.value) == f"{p}: not UTF-8 text (byte 18); save the file as UTF-8"
+
+
+def test_huge_and_deeply_nested_toml_is_one_line(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="more than 4,300 digits"):
+        config_mod.load(write(tmp_path, "[daemon]\nseed = " + "9" * 5000 + "\n"))
+    with pytest.raises(ConfigError, match="nested too deeply"):
+        config_mod.load(write(tmp_path, "a = " + "[" * 5000 + "\n"))
+
+
+def test_an_unreadable_file_is_one_line(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    p = write(tmp_path, "[sim]\ngui = false\n")
+
+    def denied(self, *args, **kwargs):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(Path, "read_text", denied)
+    with pytest.raises(ConfigError) as err:
+        config_mod.load(p)
+    assert (
+        str(err.value) == f"{p}: cannot read it (Permission denied); check the path and permissions"
+    )
+
+
+def test_pfea_run_with_a_zero_speed_is_one_line_exit_2(tmp_path: Path) -> None:
+    bad = write(tmp_path, "[arm]\nmax_speed = 0\n")
+    r = CliRunner().invoke(app, ["--config", str(bad), "run", "put the apple on the plate"])
+    assert r.exit_code == 2
+    assert "error: arm.max_speed must be > 0 and <= 10, got 0.0" in flat(r.output)
+    assert (
+        "Traceback" not in r.output and r.exception is None or isinstance(r.exception, SystemExit)
+    )
