@@ -16,11 +16,15 @@ from dataclasses import dataclass
 from pfea_cli.knowledge.geometry import (
     NEAR_GAP_M,
     SIDES,
+    WALLED,
     View,
     centre,
     footprint,
     footprint_gap,
     half_extent,
+    inside,
+    is_in,
+    is_on,
     on_table,
     polygon_gap,
     side_problem,
@@ -141,3 +145,37 @@ def where_it_rests(
         return False, f"the {obj.label} came to rest {gap:.2f} m from the {ref.label}, too far"
     where = PHRASES[actual] if actual else "next to"
     return True, f"put the {obj.label} {where} the {ref.label}"
+
+
+def came_to_rest(
+    obj: ObjectView | None,
+    label: str,
+    target: ObjectView,
+    relation: str,
+    state: Sequence[ObjectView],
+) -> tuple[bool, str]:
+    """After letting go of `obj` (`label`) over `target`: whether it rests `relation` ('in' /
+    'on') the target, judged as the goal predicates judge it, and where it ended up if not
+    ('the apple ended up next to the red plate, not on it')."""
+    if obj is None:
+        return False, f"I can't see the {label} after putting it down {relation} the {target.label}"
+    if is_on(obj, target):
+        return True, ""
+    return False, f"the {obj.label} ended up {_where(obj, target, state)}, not {relation} it"
+
+
+def _where(obj: ObjectView, target: ObjectView, state: Sequence[ObjectView]) -> str:
+    others = [o for o in state if o.name not in (obj.name, target.name)]
+    for other in others:
+        if other.is_container and is_in(obj, other):
+            return f"{'on' if other.category == 'plate' else 'in'} the {other.label}"
+    for other in others:
+        if not other.is_container and is_on(obj, other):
+            return f"on the {other.label}"
+    if inside(centre(obj), footprint(target)):
+        edge = "rim" if target.category in WALLED else "edge"
+        return f"on the {edge} of the {target.label}"
+    gap = footprint_gap(obj, target)
+    if gap <= NEAR_GAP_M:
+        return f"next to the {target.label}"
+    return f"{gap:.2f} m from the {target.label}"

@@ -4,7 +4,8 @@ Skills get an Arm and a Detector, never the simulator. Each one looks (detector)
 object phrases, moves through the arm (whose safety limits apply to every target), and returns a
 SkillResult: expected failures (not visible, ambiguous, slipped, unreachable) are results, not
 exceptions. After a grasp the arm lifts, moves, places and returns home, as in the paper.
-`put_near` also looks again afterwards and reports where the object came to rest.
+Every skill that puts something down looks again afterwards and reports where it came to rest:
+"placed" only when it is in/on the target, else where it ended up, as a failure.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from pfea_cli.messages import ObjectView, Observation, SkillResult
 from pfea_cli.perception.detect import Detector
 from pfea_cli.perception.grounding import GroundingError, ground
 from pfea_cli.robots.arm import Arm, ArmError, Pose
-from pfea_cli.skills.placement import PHRASES, spot_beside, where_it_rests
+from pfea_cli.skills.placement import PHRASES, came_to_rest, spot_beside, where_it_rests
 
 log = logging.getLogger(__name__)
 
@@ -264,6 +265,11 @@ class Skills:
                 f"could not put the {held.view.label} {relation} the {view.label}: {exc}",
             )
         if why:
+            return self._fail(skill, args, why)
+        after = self._look()  # where did it come to rest? (it can roll, slide or topple)
+        now, base = after.find(held.view.name), after.find(view.name) or view
+        ok, why = came_to_rest(now, held.view.label, base, relation, after.objects)
+        if not ok:
             return self._fail(skill, args, why)
         verb = "stacked" if stack else "placed"
         return self._record(
