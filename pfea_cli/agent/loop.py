@@ -246,9 +246,13 @@ class AgentLoop:
             )
         except BrainError as exc:
             verdict = Verdict(False, f"the evaluator failed: {exc}")
-        if verdict.success and not any(r.skill != "say" for r in attempt.results):
-            # Nothing ran this round, and the goal did not hold before it: not done.
-            verdict = Verdict(False, "none of the steps ran")
+        moves = [r for r in attempt.results if r.skill != "say"]
+        if verdict.success and not any(r.ok for r in moves):
+            # Nothing ran (or all of it failed) this round, and the goal did not hold before it
+            # (else the plan would have had no steps): not done, whatever the evaluator says.
+            verdict = Verdict(
+                False, "none of the steps succeeded" if moves else "none of the steps ran"
+            )
         attempt.verdict = verdict
         if verdict.success:
             result.success = True
