@@ -86,7 +86,7 @@ def bench(
     for line in report.summary_lines(records, task_list, agent_list):
         console.print(line, highlight=False)
     for kind, path in paths.items():
-        console.print(f"{kind}: {path}", highlight=False)
+        console.print(f"{kind}: {cli_common.plain(path)}", highlight=False)
 
 
 def _run_with_progress(
