@@ -12,7 +12,18 @@ from typing import Annotated, Any
 import typer
 from rich.markup import escape
 
-from pfea_cli.cli import agent, asr_bench, bench, calibrate, jaka, perception, sim, sim_bench, voice
+from pfea_cli.cli import (
+    agent,
+    asr_bench,
+    bench,
+    calibrate,
+    doctor,
+    jaka,
+    perception,
+    sim,
+    sim_bench,
+    voice,
+)
 from pfea_cli.cli import common as cli_common
 from pfea_cli.cli import config as config_cli
 
@@ -26,6 +37,7 @@ app = typer.Typer(
 )
 
 COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (
+    ("doctor", doctor.doctor),
     ("scenes", sim.scenes),
     ("tasks", sim.tasks),
     ("sim-bench", sim_bench.sim_bench),

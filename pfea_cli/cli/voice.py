@@ -179,9 +179,11 @@ def listen(
     frames: Frames = None,
 ) -> None:
     """Run the voice daemon until `pfea shutdown`, Ctrl-C or SIGTERM."""
+    from pfea_cli.cli.doctor import preflight
     from pfea_cli.daemon.build import Wiring, build_daemon
     from pfea_cli.daemon.control import socket_path
 
+    preflight(device, output_device, voice, wav, out)  # `pfea doctor`'s quick checks, one line
     cfg = _cfg_with(cli_common.load_config(), device, output_device, voice)
     scene = cfg.daemon.scene if scene is None else scene
     seed = cfg.daemon.seed if seed is None else seed

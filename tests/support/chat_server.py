@@ -9,7 +9,9 @@
         server.requests[0]["body"]["messages"]
 
 Replies are served in the order queued, one per POST /v1/chat/completions. An empty queue answers
-HTTP 418 so a test that forgot a reply fails loudly instead of retrying.
+HTTP 418 so a test that forgot a reply fails loudly instead of retrying. GET /v1/models lists
+`server.models`; with `server.api_key` set, a request without `Authorization: Bearer <that key>`
+is answered 401, as hosted endpoints do.
 """
 
 from __future__ import annotations
@@ -38,6 +40,10 @@ class ChatServer:
         self._queue: deque[_Reply] = deque()
         self._lock = threading.Lock()
         self.requests: list[dict[str, Any]] = []
+        self.models: list[str] = ["scripted"]
+        """What GET /v1/models lists."""
+        self.api_key = ""
+        """When set, requests must carry `Authorization: Bearer <api_key>` (else HTTP 401)."""
         self._httpd = ThreadingHTTPServer(("127.0.0.1", 0), self._handler())
         self._httpd.daemon_threads = True
         self._thread = threading.Thread(
@@ -105,6 +111,26 @@ class ChatServer:
             def log_message(self, format: str, *args: Any) -> None:  # noqa: A002
                 pass
 
+            def _unauthorized(self) -> bool:
+                if not server.api_key:
+                    return False
+                if self.headers.get("Authorization", "") == f"Bearer {server.api_key}":
+                    return False
+                body = {"error": {"message": "Incorrect API key provided", "code": 401}}
+                self._send(401, json.dumps(body).encode())
+                return True
+
+            def do_GET(self) -> None:  # noqa: N802
+                if self._unauthorized():
+                    return
+                if self.path.rstrip("/") != "/v1/models":
+                    self._send(404, json.dumps({"error": {"message": "unknown path"}}).encode())
+                    return
+                listed = [
+                    {"id": m, "object": "model", "owned_by": "scripted"} for m in server.models
+                ]
+                self._send(200, json.dumps({"object": "list", "data": listed}).encode())
+
             def do_POST(self) -> None:  # noqa: N802
                 length = int(self.headers.get("Content-Length") or 0)
                 raw = self.rfile.read(length)
@@ -120,6 +146,8 @@ class ChatServer:
                             "body": body,
                         }
                     )
+                if self._unauthorized():
+                    return
                 if self.path.rstrip("/") != "/v1/chat/completions":
                     self._send(404, json.dumps({"error": {"message": "unknown path"}}).encode())
                     return

@@ -24,6 +24,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("emulator",),
     ("bench",),
     ("daemon",),
+    ("doctor",),
     ("cli",),
 )
 """Bottom first. A module may import its own room and any room on a lower floor."""
