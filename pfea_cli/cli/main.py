@@ -11,7 +11,18 @@ from typing import Annotated, Any
 
 import typer
 
-from pfea_cli.cli import agent, asr_bench, bench, calibrate, jaka, perception, sim, sim_bench, voice
+from pfea_cli.cli import (
+    agent,
+    asr_bench,
+    bench,
+    calibrate,
+    doctor,
+    jaka,
+    perception,
+    sim,
+    sim_bench,
+    voice,
+)
 from pfea_cli.cli import common as cli_common
 from pfea_cli.cli import config as config_cli
 
@@ -25,6 +36,7 @@ app = typer.Typer(
 )
 
 COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (
+    ("doctor", doctor.doctor),
     ("scenes", sim.scenes),
     ("tasks", sim.tasks),
     ("sim-bench", sim_bench.sim_bench),
