@@ -3,12 +3,14 @@ key to set. config.py checks types and names; these are the ranges a value must 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from pfea_cli import config_check
 from pfea_cli.config_toml import toml_value
 from pfea_cli.doctor.report import Check, Context, fail, ok
 from pfea_cli.robots.jaka import MOTIONS as JAKA_MOTIONS
@@ -33,36 +35,6 @@ class Rule:
     """What to set, after '[section] key ': '= 16000', 'to a value in (0, 0.5]' ..."""
 
 
-def _in(
-    lo: float, hi: float, lo_open: bool = False, hi_open: bool = False
-) -> Callable[[Any], bool]:
-    def holds(v: float) -> bool:
-        above = v > lo if lo_open else v >= lo
-        below = v < hi if hi_open else v <= hi
-        return math.isfinite(v) and above and below
-
-    return holds
-
-
-def _range(
-    section: str,
-    key: str,
-    lo: float,
-    hi: float,
-    lo_open: bool = False,
-    hi_open: bool = False,
-    unit: str = "",
-) -> Rule:
-    test = _in(lo, hi, lo_open, hi_open)
-    span = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
-    return Rule(
-        section,
-        key,
-        lambda s: test(getattr(s, key)),
-        f"to a value in {span}" + (f" {unit}" if unit else ""),
-    )
-
-
 def _one_of(section: str, key: str, known: tuple[str, ...]) -> Rule:
     return Rule(
         section,
@@ -70,10 +42,6 @@ def _one_of(section: str, key: str, known: tuple[str, ...]) -> Rule:
         lambda s: getattr(s, key) in known,
         "to one of: " + ", ".join(f'"{k}"' for k in known),
     )
-
-
-def _positive(section: str, key: str, unit: str = "s") -> Rule:
-    return _range(section, key, 0.0, math.inf, lo_open=True, unit=unit)
 
 
 def _box(s: Any) -> bool:
@@ -98,12 +66,6 @@ def _look_at_ok(c: Any) -> bool:
 
 
 RULES: tuple[Rule, ...] = (
-    _range("sim", "time_step_s", 0.0, 0.02, lo_open=True, unit="s"),
-    _range("sim", "solver_iterations", 1, 10_000),
-    _range("camera", "width", 1, 10_000),
-    _range("camera", "height", 1, 10_000),
-    _positive("camera", "fx", "px"),
-    _positive("camera", "fy", "px"),
     Rule("camera", "cx", lambda c: 0 < c.cx < c.width, "to a pixel inside [camera] width"),
     Rule("camera", "cy", lambda c: 0 < c.cy < c.height, "to a pixel inside [camera] height"),
     Rule("camera", "near_m", lambda c: 0 < c.near_m < c.far_m, "to a value in (0, far_m) m"),
@@ -111,23 +73,9 @@ RULES: tuple[Rule, ...] = (
     _one_of("arm", "kind", ("sim", "jaka")),
     Rule("arm", "workspace_max", _box, "above [arm] workspace_min on every axis"),
     Rule("arm", "home", _home_inside, "to a point inside [arm] workspace_min .. workspace_max"),
-    _range("arm", "max_speed", 0.0, 2.0, lo_open=True, unit="m/s"),
-    _range("arm", "max_joint_speed", 0.0, 2 * math.pi, lo_open=True, unit="rad/s"),
-    _range("arm", "approach_height_m", 0.0, 0.5, lo_open=True, unit="m"),
-    _range("arm", "ik_tolerance_m", 0.0, 0.01, lo_open=True, unit="m"),
     Rule("jaka", "host", lambda j: bool(j.host.strip()), "to the controller's IP address"),
-    _range("jaka", "command_port", 1, 65535),
-    _range("jaka", "state_port", 1, 65535),
     Rule("jaka", "state_port", lambda j: j.state_port != j.command_port, "unlike command_port"),
-    _positive("jaka", "timeout_s"),
-    _positive("jaka", "connect_timeout_s"),
-    _positive("jaka", "move_timeout_s"),
-    _range("jaka", "poll_interval_s", 0.0, 1.0, lo_open=True, unit="s"),
-    _range("jaka", "inpos_tolerance_m", 0.0, 0.02, lo_open=True, unit="m"),
     _one_of("jaka", "motion", JAKA_MOTIONS),
-    _positive("jaka", "linear_accel", "m/s^2"),
-    _positive("jaka", "joint_accel", "rad/s^2"),
-    _positive("jaka", "power_on_timeout_s"),
     Rule(
         "jaka",
         "gripper_output_type",
@@ -135,26 +83,15 @@ RULES: tuple[Rule, ...] = (
         "to 0 (cabinet) or 1 (tool)",
     ),
     Rule("jaka", "gripper_close_value", lambda j: j.gripper_close_value in (0, 1), "to 0 or 1"),
-    _range("jaka", "gripper_output_index", 0, 64),
-    _range("jaka", "gripper_sense_input", -1, 64),
     _one_of("perception", "engine", PERCEPTION_ENGINES),
-    _range("perception", "min_pixels", 1, 1_000_000),
-    _range("perception", "score_threshold", 0.0, 1.0),
-    _range("perception", "nms_iou", 0.0, 1.0),
-    _range("perception", "ambiguity_ratio", 0.0, 1.0),
-    _range("perception", "clip_min_score", -1.0, 1.0),
     Rule(
         "perception",
         "max_height_m",
         lambda p: 0 <= p.min_height_m < p.max_height_m,
         "above [perception] min_height_m (>= 0)",
     ),
-    _positive("perception", "plane_tolerance_m", "m"),
-    _positive("perception", "depth_jump_m", "m"),
     _one_of("agent", "brain", BRAINS),
-    _range("agent", "max_attempts", 1, 100),
     _one_of("agent", "fallback", ("", *BRAINS)),
-    _range("agent", "near_miss_max_ratio", 0.0, 1.0, hi_open=True),
     Rule(
         "agent",
         "prompts_dir",
@@ -168,30 +105,14 @@ RULES: tuple[Rule, ...] = (
         "to an http:// or https:// URL",
     ),
     Rule("llm", "model", lambda s: bool(s.model.strip()), "to the endpoint's model name"),
-    _positive("llm", "timeout_s"),
-    _range("llm", "max_retries", 0, 20),
-    _range("llm", "backoff_s", 0.0, 60.0, unit="s"),
-    _range("llm", "temperature", 0.0, 2.0),
     Rule("audio", "rate", lambda a: a.rate == 16000, "= 16000 (both ASR engines take 16 kHz)"),
-    _range("audio", "chunk_s", 0.0, 0.5, lo_open=True, unit="s"),
-    _range("audio", "calibration_s", 0.0, 10.0, lo_open=True, unit="s"),
-    _range("audio", "silence_end_s", 0.0, 10.0, lo_open=True, unit="s"),
-    _range("audio", "threshold_margin_db", 0.0, 60.0, unit="dB"),
-    _range("audio", "threshold_floor_dbfs", -120.0, 0.0, hi_open=True, unit="dBFS"),
-    _range("audio", "pre_roll_s", 0.0, 5.0, unit="s"),
     Rule(
         "audio",
         "max_utterance_s",
         lambda a: 0 <= a.min_utterance_s < a.max_utterance_s,
         "above [audio] min_utterance_s (>= 0)",
     ),
-    _range("audio", "recalibrate_after_s", 0.0, math.inf, unit="s"),
-    _range("audio", "echo_tail_s", 0.0, 5.0, unit="s"),
     _one_of("asr", "engine", ASR_ENGINES),
-    _range("asr", "beam_size", 1, 20),
-    _range("asr", "drop_no_speech_prob", 0.0, 1.0),
-    _range("asr", "drop_logprob", -math.inf, 0.0),
-    _positive("asr", "drop_compression_ratio", ""),
     Rule("asr", "confirm_logprob", lambda a: a.confirm_logprob <= 0, "to a value <= 0"),
     Rule(
         "asr",
@@ -199,27 +120,21 @@ RULES: tuple[Rule, ...] = (
         lambda a: a.device in ("cpu", "auto") or a.device.startswith("cuda"),
         '= "cpu" (or "cuda")',
     ),
-    _range("asr", "threads", 0, 1024),
-    _range("tts", "gap_s", 0.0, 5.0, unit="s"),
-    _positive("tts", "timeout_s"),
     Rule(
         "tts",
         "voices_dir",
         lambda t: not t.voices_dir or Path(t.voices_dir).is_dir(),
         'to a directory that exists (or "" for the voices pfea ships)',
     ),
-    _positive("daemon", "socket_timeout_s"),
-    _positive("daemon", "ask_timeout_s"),
     Rule("daemon", "stop_words", lambda d: bool(d.stop_words), 'to words such as ["stop"]'),
-    _range("bench", "trials", 1, 100_000),
-    _range("bench", "workers", 0, 1024),
 )
-"""Every range a value must lie in. A key may have more than one rule."""
+"""What a value must be beyond its range (config_check.RANGES, which loading already
+enforces): known names, consistent pairs, directories that exist."""
 
 
 def checks(ctx: Context) -> list[Check]:
     cfg = ctx.cfg
-    out = []
+    out = _ranges(cfg)
     for rule in (*RULES, _scene_rule()):
         value = getattr(getattr(cfg, rule.section), rule.key)
         if not rule.holds(getattr(cfg, rule.section)):
@@ -232,8 +147,22 @@ def checks(ctx: Context) -> list[Check]:
                 )
             )
     if not out:
-        found = f"{ctx.source}: {len(RULES) + 1} ranges checked, every value within"
-        out.append(ok(AREA, "values", found, rules=len(RULES) + 1))
+        n = len(config_check.RANGES) + len(RULES) + 1
+        found = f"{ctx.source}: {n} ranges and rules checked, every value within"
+        out.append(ok(AREA, "values", found, rules=n))
+    return out
+
+
+def _ranges(cfg: Any) -> list[Check]:
+    """The one range table (config_check.RANGES) over a config built in code; a config file
+    out of range does not load at all, and the CLI reports that as one line."""
+    out = []
+    for f in dataclasses.fields(cfg):
+        try:
+            config_check.check(f.name, getattr(cfg, f.name))
+        except config_check.ConfigError as exc:
+            key = str(exc).split(" ", 1)[0]
+            out.append(fail(AREA, key, f"{exc}", f"set [{f.name}] {key.split('.', 1)[1]} in range"))
     return out
 
 

@@ -5,6 +5,7 @@ makes, so what is tested is how the check reads a device's modes and names the f
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.machinery
 import json
 import sys
@@ -13,6 +14,7 @@ import types
 import numpy as np
 import pytest
 
+from pfea_cli import config_check
 from pfea_cli.config import Config, replace
 from pfea_cli.doctor import camera, report, values
 from pfea_cli.doctor.report import Context, fail, ok, skip, warn
@@ -84,16 +86,17 @@ def test_as_dict_is_one_json_object() -> None:
 
 def test_the_defaults_are_all_in_range() -> None:
     (c,) = values.checks(Context(Config()))
-    assert c.status == "ok" and f"{len(values.RULES) + 1} ranges" in c.found
+    n = len(config_check.RANGES) + len(values.RULES) + 1
+    assert c.status == "ok" and f"{n} ranges and rules" in c.found
 
 
 @pytest.mark.parametrize(
     ("section", "changes", "fix"),
     [
         ("audio", {"rate": 44100}, "set [audio] rate = 16000"),
-        ("audio", {"chunk_s": 0.0}, "set [audio] chunk_s to a value in (0, 0.5] s"),
+        ("audio", {"chunk_s": 0.0}, "set [audio] chunk_s in range"),
         ("arm", {"home": (0.3, 0.0, 0.9)}, "set [arm] home to a point inside"),
-        ("arm", {"max_speed": 5.0}, "set [arm] max_speed to a value in (0, 2] m/s"),
+        ("arm", {"max_speed": 50.0}, "set [arm] max_speed in range"),
         ("jaka", {"motion": "spline"}, 'set [jaka] motion to one of: "linear", "joint"'),
         ("camera", {"cx": 700.0}, "set [camera] cx to a pixel inside [camera] width"),
         ("agent", {"brain": "gpt"}, 'set [agent] brain to one of: "rules", "openai"'),
@@ -102,21 +105,25 @@ def test_the_defaults_are_all_in_range() -> None:
     ],
 )
 def test_an_out_of_range_value_is_a_cross_naming_its_key(section, changes, fix) -> None:
-    cfg = replace(Config(), section, **changes)
+    # Built in code, past config.replace's own check: the doctor still names the key.
+    base = Config()
+    cfg = dataclasses.replace(
+        base, **{section: dataclasses.replace(getattr(base, section), **changes)}
+    )
     bad = [c for c in values.checks(Context(cfg)) if c.status == "fail"]
     assert len(bad) == 1, bad
     assert bad[0].fix.startswith(fix), bad[0].fix
     key = next(iter(changes))
-    assert f"[{section}] " in bad[0].found and "out of range" in bad[0].found, key
+    assert key in bad[0].found, key
 
 
 def test_an_inverted_workspace_names_the_box_and_the_home_outside_it() -> None:
-    cfg = replace(Config(), "arm", workspace_min=(0.9, -0.45, 0.0))
-    fixes = [c.fix for c in values.checks(Context(cfg)) if c.status == "fail"]
-    assert fixes == [
-        "set [arm] workspace_max above [arm] workspace_min on every axis",
-        "set [arm] home to a point inside [arm] workspace_min .. workspace_max",
-    ]
+    base = Config()
+    arm = dataclasses.replace(base.arm, workspace_min=(0.9, -0.45, 0.0))
+    fixes = [c.fix for c in values.checks(Context(dataclasses.replace(base, arm=arm)))
+             if c.status == "fail"]  # fmt: skip
+    assert "set [arm] workspace_max above [arm] workspace_min on every axis" in fixes
+    assert "set [arm] home to a point inside [arm] workspace_min .. workspace_max" in fixes
 
 
 def test_known_names_match_the_modules_that_build_them() -> None:
