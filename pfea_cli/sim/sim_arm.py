@@ -149,14 +149,15 @@ class SimArm:
             p.getJointInfo(self.body, j, physicsClientId=cid)[1].decode(): j
             for j in range(p.getNumJoints(self.body, physicsClientId=cid))
         }
-        self._links = {
+        # Link name -> index, for the grippers' pads and the tool frame.
+        self.links: dict[str, int] = {
             p.getJointInfo(self.body, j, physicsClientId=cid)[12].decode(): j
             for j in range(p.getNumJoints(self.body, physicsClientId=cid))
         }
         self.joints = [self._names[n] for n in ARM_JOINTS]
-        self.tcp_link = self._links["tcp"]
+        self.tcp_link = self.links["tcp"]
         self.kin = _kinematics(urdf)
-        self.gripper = Robotiq2F85(cid, self.body, self._names, self._links, sim, step)
+        self.gripper = Robotiq2F85(cid, self.body, self._names, self.links, sim, step)
         self._stop = threading.Event()
         self._tilt = (0.0, 0.0)
         self.motion_steps = 0

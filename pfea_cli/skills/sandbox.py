@@ -182,7 +182,9 @@ def _skill_name(func: ast.expr, line: int) -> str:
     raise SandboxError(f"line {line}: only vlamove.<skill>(...) and say(...) may be called")
 
 
-def _literal(node: ast.expr, line: int) -> str | int | float | bool:
+def literal(node: ast.expr, line: int) -> str | int | float | bool:
+    """The value of a literal argument (a string, a bounded finite number, True/False);
+    SandboxError for anything else."""
     if (
         isinstance(node, ast.UnaryOp)
         and isinstance(node.op, (ast.USub, ast.UAdd))
@@ -258,7 +260,7 @@ def _check_call(call: ast.Call, line: int) -> SkillCall:
             raise SandboxError(f"line {line}: starred arguments (*args) are not allowed")
         if i >= len(params):
             raise SandboxError(f"line {line}: {skill} takes {len(params)} argument(s): {signature}")
-        bound[params[i]] = _literal(arg, line)
+        bound[params[i]] = literal(arg, line)
     for kw in call.keywords:
         if kw.arg is None:
             raise SandboxError(f"line {line}: keyword unpacking (**kwargs) is not allowed")
@@ -266,7 +268,7 @@ def _check_call(call: ast.Call, line: int) -> SkillCall:
             raise SandboxError(f"line {line}: {skill} has no parameter `{kw.arg}`: {signature}")
         if kw.arg in bound:
             raise SandboxError(f"line {line}: `{kw.arg}` is given twice: {signature}")
-        bound[kw.arg] = _literal(kw.value, line)
+        bound[kw.arg] = literal(kw.value, line)
     for p, default in DEFAULTS[skill].items():
         bound.setdefault(p, default)
     missing = [p for p in params if p not in bound]

@@ -16,7 +16,7 @@ def test_an_object_wedged_in_the_open_fingers_is_reported():
         assert not arm.holding()
         # Wedge the apple between the open fingers and keep it there.
         tcp = np.array(p.getLinkState(arm.body, arm.tcp_link, physicsClientId=world.cid)[4])
-        pad_link = arm._links["gripper_left_inner_finger_pad"]
+        pad_link = arm.links["gripper_left_inner_finger_pad"]
         pad = np.array(p.getLinkState(arm.body, pad_link, physicsClientId=world.cid)[4])
         towards = (tcp - pad) / np.linalg.norm(tcp - pad)
         apple = world.bodies["apple"]

@@ -142,7 +142,7 @@ def test_the_linkage_closes_and_mimic_joints_track_the_driver(world: World) -> N
         p.getJointInfo(arm.body, j, physicsClientId=world.cid)[1].decode(): j
         for j in range(p.getNumJoints(arm.body, physicsClientId=world.cid))
     }
-    links = arm._links
+    links = arm.links
 
     def angle(name: str) -> float:
         return p.getJointState(arm.body, joint[name], physicsClientId=world.cid)[0]

@@ -114,8 +114,8 @@ def test_code_fences_are_stripped(fenced):
 
 def test_negative_numbers_and_bools_are_literals():
     # no current skill takes numbers; the literal check itself must still accept them
-    assert sandbox._literal(parse_expr("-0.25"), 1) == -0.25
-    assert sandbox._literal(parse_expr("True"), 1) is True
+    assert sandbox.literal(parse_expr("-0.25"), 1) == -0.25
+    assert sandbox.literal(parse_expr("True"), 1) is True
 
 
 def parse_expr(text: str):
@@ -318,11 +318,11 @@ def test_every_parameter_has_a_kind():
 
 
 def test_number_literals_are_bounded():
-    assert sandbox._literal(parse_expr("-1000000"), 1) == -1_000_000
-    assert sandbox._literal(parse_expr("0.001"), 1) == 0.001
+    assert sandbox.literal(parse_expr("-1000000"), 1) == -1_000_000
+    assert sandbox.literal(parse_expr("0.001"), 1) == 0.001
     for text in ("1000001", "-1e7", "1e309", "-1e309", "0x" + "f" * 100):
         with pytest.raises(SandboxError, match="finite"):
-            sandbox._literal(parse_expr(text), 1)
+            sandbox.literal(parse_expr(text), 1)
 
 
 class Exploding(RecordingSkills):
