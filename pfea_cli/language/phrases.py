@@ -153,7 +153,26 @@ def _coordinated(toks: list[Token]) -> bool:
     return len(heads) > 1 and any(t.is_("CONJ", "and") or t.is_("PUNCT", ",") for t in toks)
 
 
+def _apposition(acc: _Acc) -> None:
+    """'the letters F and P', 'the blocks A and H': the category word names the kind of the
+    objects named after it, not all of that kind."""
+    if not acc.names or not acc.categories:
+        return
+    cats = set(acc.categories)
+    entries = catalog()
+
+    def typed(group: frozenset[str]) -> bool:
+        return any(n in entries and entries[n].category in cats for n in group) or any(
+            n.startswith("letter_") and "letter" in cats for n in group
+        )
+
+    if all(typed(g) for g in acc.names):
+        acc.categories = []
+        acc.plural = acc.plural or len(acc.names) > 1
+
+
 def _ref(acc: _Acc, toks: list[Token]) -> Ref:
+    _apposition(acc)
     return Ref(
         words=_words(toks),
         names=tuple(acc.names),
