@@ -112,7 +112,7 @@ def _base(ref: Ref, scene: Scene, pool: list[ObjectView]) -> list[ObjectView]:
         chosen += [o for o in pool if o.category in ref.categories and o not in chosen]
     if ref.rest:
         base = scene.rest_of if scene.rest_of is not None else pool
-        left = [o for o in base if o.name not in scene.taken]
+        left = [o for o in base if o.name not in scene.taken and o in pool]
         return [o for o in left if not ref.categories or o.category in ref.categories]
     if ref.ordinal is not None and not chosen:
         return [o for o in pool if o.name not in scene.taken]
@@ -218,7 +218,9 @@ def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
     if ref.nearest is not None:
         anchor = resolve(ref.nearest.with_(plural=False), scene, list(scene.obs.objects))[0]
         chosen = [o for o in chosen if o.name != anchor.name]
-        gap = lambda o: geometry.footprint_gap(o, anchor)  # noqa: E731 - what looks nearest
+        far = ref.superlative == ("far", "max")
+        sign = -1.0 if far else 1.0
+        gap = lambda o: sign * geometry.footprint_gap(o, anchor)  # noqa: E731 - what looks nearest
         chosen.sort(key=gap)
         _clear_winner(chosen, gap, ref.count or 1, CLOSE_CALL_M, ref)
         return chosen[: ref.count or 1]

@@ -32,6 +32,8 @@ class Draft:
     goal: list[dict[str, Any]] = field(default_factory=list)
     outcome: list[str] = field(default_factory=list)
     moved: set[str] = field(default_factory=set)
+    dests: set[str] = field(default_factory=set)
+    """Where earlier clauses put things ('on one plate ... and the pear on the other')."""
     anchors: set[str] = field(default_factory=set)
     """Objects others are placed on or next to: they must stay where they are too."""
     picked: list[tuple[Pick, list[ObjectView]]] = field(default_factory=list)
@@ -109,7 +111,7 @@ def _place(p: Place, scene: Scene, draft: Draft) -> None:
     match = p.dest[0].match if p.dest else ""
     if match:
         return _matched(objs, scene, p, match, draft)
-    dests = _destinations(p, objs, scene)
+    dests = _destinations(p, objs, scene, draft)
     if p.spread or p.per_dest or (len(dests) > 1 and not _is_choice(p)):
         return _spread(p, objs, dests, draft)
     if len(dests) > 1:  # 'either the green or the blue bowl': the first will do
@@ -137,7 +139,7 @@ def _refuse_location(p: Place, scene: Scene) -> None:
     raise Refusal(f"{lead}I can't put {what} {where}")
 
 
-def _destinations(p: Place, objs: list[ObjectView], scene: Scene) -> list[ObjectView]:
+def _destinations(p: Place, objs: list[ObjectView], scene: Scene, draft: Draft) -> list[ObjectView]:
     if not p.dest:
         return [_default_dest(objs, scene)]
     out: list[ObjectView] = []
@@ -146,7 +148,16 @@ def _destinations(p: Place, objs: list[ObjectView], scene: Scene) -> list[Object
         for r in refs:
             many = p.spread or p.per_dest or r.plural
             relation = "in" if p.relation == "between" else p.relation
-            found = resolve_dest(r.with_(plural=bool(many) or r.plural), relation, scene)
+            if r.rest:  # 'the other (plate)': a destination no earlier clause used
+                found = [
+                    d
+                    for d in resolve_dest(r.with_(rest=False, plural=True), relation, scene)
+                    if d.name not in draft.dests
+                ]
+                if len(found) != 1:
+                    raise Refusal(f"which one do you mean by '{r.words}'?")
+            else:
+                found = resolve_dest(r.with_(plural=bool(many) or r.plural), relation, scene)
             out += [d for d in found if d not in out and d.name not in {o.name for o in objs}]
     if not out:
         raise Refusal(f"I don't see where to put {the(objs)}")
@@ -187,6 +198,7 @@ def _into(
     draft.outcome.append(f"{the(objs)} {'is' if len(objs) == 1 else 'are'} {rel} {where}")
     draft.moved |= {o.name for o in objs}
     draft.anchors.add(dest.name)
+    draft.dests.add(dest.name)
 
 
 def _onto(objs: list[ObjectView], base: ObjectView, draft: Draft) -> None:

@@ -308,6 +308,11 @@ def _destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> A
     if loc is not None and parse_ref(keeping.copy_tokens(dest)) is None:
         _use(dest)
         return Place(objects, relation, (), location=loc.text, text=text)
+    apart = [t for t in dest if t.text in ("different", "separate", "two different")]
+    if apart:  # 'put the lemon and the strawberry on different plates'
+        _use(apart)
+        spread = True
+        per_dest = per_dest or 1
     refs = _dest_refs(dest, relation, ctx)
     moved = [r for r in refs if r.exclude]  # 'put every letter in the box except H'
     if moved:

@@ -160,6 +160,8 @@ SUPERLATIVES: dict[str, tuple[str, str]] = {
 """Adjectives that pick one object by a measured quantity: (quantity, max|min)."""
 
 NEAREST = ("closest to", "nearest to", "nearest", "closest", "nearer to", "closer to")
+FARTHEST = ("furthest from", "farthest from", "furthest away from", "farthest away from",
+            "furthest to", "farthest to")  # fmt: skip
 """'the fruit nearest the soap': picks by distance to a reference."""
 
 SIZE_ADJ = {"big": ("size", "max"), "large": ("size", "max"), "small": ("size", "min"),
@@ -443,6 +445,7 @@ def lexicon() -> dict[str, Entry]:
     for word, rel in RELATIONS.items():
         lex[word] = Entry("REL", rel)
     add(NEAREST, "NEAREST")
+    add(FARTHEST, "FARTHEST")
     for word, sup in SUPERLATIVES.items():
         lex[word] = Entry("SUP", sup)
     for word, q in QUANTIFIERS.items():

@@ -171,7 +171,29 @@ def _apposition(acc: _Acc) -> None:
         acc.plural = acc.plural or len(acc.names) > 1
 
 
+def _shared_head(acc: _Acc) -> None:
+    """'the red and blue blocks', 'the red and the blue block': with other colours said, a
+    'blue block' name is a colour and a kind, so the colours share the noun."""
+    if not acc.colors or not acc.names:
+        return
+    lex = lexicon()
+    keep: list[tuple[frozenset[str], str]] = []
+    for group, words in zip(acc.names, acc.name_words):
+        parts = words.split()
+        colour = lex.get(parts[0]) if len(parts) == 2 else None
+        noun = lex.get(parts[1]) if len(parts) == 2 else None
+        if colour and colour.kind == "COLOR" and noun and noun.kind == "CAT":
+            acc.colors.append(colour.value)
+            acc.categories.append(noun.value)
+            acc.plural = True
+        else:
+            keep.append((group, words))
+    acc.names = [g for g, _ in keep]
+    acc.name_words = [w for _, w in keep]
+
+
 def _ref(acc: _Acc, toks: list[Token]) -> Ref:
+    _shared_head(acc)
     _apposition(acc)
     return Ref(
         words=_words(toks),
@@ -213,11 +235,13 @@ def _step(toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int:
     t = toks[k]
     nxt = toks[k + 1] if k + 1 < len(toks) else None
     kind = t.kind
-    if kind == "NEAREST" and k + 1 < len(toks):
+    if kind in ("NEAREST", "FARTHEST") and k + 1 < len(toks):
         ref = parse_ref(toks[k + 1 :], pronouns)
         if ref is not None:
             t.used = True
             acc.nearest = ref
+            if kind == "FARTHEST":
+                acc.superlative = ("far", "max")
             return len(toks)
     if kind == "QUANT" and nxt is not None and nxt.is_("ORDER", "sided"):
         return _mark(acc, k, 2, toks, sides=t.value)
