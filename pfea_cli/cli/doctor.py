@@ -14,7 +14,7 @@ from rich.markup import escape
 
 from pfea_cli import config as config_mod
 from pfea_cli.cli import common as cli_common
-from pfea_cli.cli.common import JsonFlag, UserError
+from pfea_cli.cli.common import JsonFlag, UserError, plain
 from pfea_cli.doctor import report
 from pfea_cli.doctor.report import AREAS, Check, Context
 
@@ -51,7 +51,7 @@ def doctor(as_json: JsonFlag = False, only: Only = "") -> None:
         )
         checks = []
         for area in areas:
-            busy = nullcontext() if as_json else console.status(f"checking {area} ...")
+            busy = nullcontext() if as_json else console.status(f"checking {plain(area)} ...")
             with busy:
                 found = report.run(ctx, [area])
             checks += found
@@ -113,9 +113,10 @@ def preflight(
     if not problems:
         return
     failed = report.exit_code(checks)
-    style = "red" if failed else "yellow"
-    cli_common.console_err.print(
-        f"[{style}]pfea doctor:[/{style}] {escape(problems)}", soft_wrap=True, highlight=False
-    )
+    text = plain(problems)
+    if failed:
+        cli_common.console_err.print(f"[red]pfea doctor:[/red] {text}", soft_wrap=True)
+    else:
+        cli_common.console_err.print(f"[yellow]pfea doctor:[/yellow] {text}", soft_wrap=True)
     if failed:
         raise typer.Exit(1)
