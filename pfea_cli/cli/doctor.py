@@ -3,7 +3,6 @@ subset `pfea listen` runs before it starts."""
 
 from __future__ import annotations
 
-import json
 import os
 from contextlib import nullcontext
 from pathlib import Path
@@ -59,7 +58,7 @@ def doctor(as_json: JsonFlag = False, only: Only = "") -> None:
                 for c in found:
                     console.print(line(c), soft_wrap=True, highlight=False)
     if as_json:
-        console.print_json(json.dumps([c.as_dict() for c in checks]))
+        cli_common.print_json([c.as_dict() for c in checks])
     else:
         if len(checks) == 1 and checks[0].name == "file":
             console.print(line(checks[0]), soft_wrap=True, highlight=False)
@@ -113,10 +112,9 @@ def preflight(
     if not problems:
         return
     failed = report.exit_code(checks)
-    text = plain(problems)
     if failed:
-        cli_common.console_err.print(f"[red]pfea doctor:[/red] {text}", soft_wrap=True)
+        cli_common.console_err.print(f"[red]pfea doctor:[/red] {plain(problems)}", soft_wrap=True)
     else:
-        cli_common.console_err.print(f"[yellow]pfea doctor:[/yellow] {text}", soft_wrap=True)
+        cli_common.console_err.print(f"[yellow]pfea doctor:[/yellow] {plain(problems)}")
     if failed:
         raise typer.Exit(1)
