@@ -277,6 +277,7 @@ def measure(quantity: str, scene: Scene) -> Callable[[ObjectView], float]:
         "height": lambda o: o.aabb_max[2] - o.aabb_min[2],
         "length": lambda o: max(o.aabb_max[0] - o.aabb_min[0], o.aabb_max[1] - o.aabb_min[1]),
         "sides": lambda o: float(o.attributes.get("sides") or 0),
+        "letter": lambda o: float(ord(str(o.attributes.get("letter") or "~")[0])),
         "right": along(scene.right, 1.0),
         "left": along(scene.right, -1.0),
         "front": along(scene.front, 1.0),

@@ -101,7 +101,7 @@ def _place(p: Place, scene: Scene, draft: Draft) -> None:
     objs = [o for o in resolve(ref, scene) if o.name not in draft.moved or p.objects.names]
     if not objs:
         return  # 'clear the table, everything goes into the box': said twice, done once
-    if p.objects.quantity in ("some", "half") and not p.objects.rest:
+    if p.objects.quantity in ("some", "half") and not p.objects.rest and not spread:
         scene.rest_of = list(objs)  # 'some of the fruits here and the rest there'
         objs = sorted(objs, key=_size)[: max(1, len(objs) // 2)]
     if p.relation == "between" and not spread:

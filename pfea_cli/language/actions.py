@@ -22,6 +22,9 @@ _TIDY = frozenset({"tidy", "tidy up", "tidy away", "put away", "clean up", "clea
 _SUBJECT_VERBS = frozenset({"goes", "go", "belongs", "belong"})
 _REPEAT = frozenset({"do the same", "the same", "same", "same goes", "same thing", "likewise"})
 _TOO = frozenset({"too", "as well", "also", "again"})
+_PILED = frozenset({"on top of each other", "on top of one another", "one on top of the other",
+                    "one on top of another", "on each other"})  # fmt: skip
+"""'put the blocks on top of each other': a stack, whatever the verb."""
 _RELATION_WORDS = {"under": "under", "above": "on top of", "against": "against",
                    "away_from": "away from", "before": "before"}  # fmt: skip
 
@@ -105,7 +108,7 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     verb.used = True
     if verb.text in ("leave", "keep") and keeping.keeps(toks):
         return _done(ctx, keeping.keep(toks, verb))
-    if stacking.is_stack_verb(verb, toks):
+    if stacking.is_stack_verb(verb, toks) or any(t.text in _PILED for t in toks):
         return _done(ctx, stacking.parse_stack(toks, verb, ctx.objects))
     if stacking.is_line_verb(verb, toks):
         return _done(ctx, stacking.parse_line(toks, verb, ctx.objects))
@@ -190,6 +193,10 @@ def _verbless(toks: list[Token], ctx: Context) -> list[Action]:
     ref = parse_ref(toks)
     if ref is None:
         return []
+    if isinstance(ctx.last, Keep) and ctx.last.negated is not None:
+        relation, where = ctx.last.negated  # 'don't put the banana on the plate, just the pear'
+        _use([t for t in toks if t.kind == "QUANT" and t.value == "only"])
+        return _done(ctx, Place(ref, relation, (where,), text=" ".join(t.text for t in toks)))
     if ctx.last is not None and not isinstance(ctx.last, Keep):
         _use([t for t in toks if t.text in _TOO])
         return _done(ctx, _with_objects(ctx.last, ref))
@@ -207,10 +214,14 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
     before = [t for t in toks[: max(0, start - 1)] if not t.function]
     if verb is not None and before and not [t for t in obj_toks if not t.function]:
         obj_toks = toks[: start - 1]  # 'everything except the soap goes on the white plate'
-    while obj_toks and obj_toks[-1].text in _PARTICLES:  # 'share the fruit out between ...'
+    while (  # 'share the fruit out between ...' (but 'the thing at the back' is a place)
+        len(obj_toks) > 1 and obj_toks[-1].text in _PARTICLES and obj_toks[-2].kind != "DET"
+    ):
         obj_toks[-1].used = True
         obj_toks = obj_toks[:-1]
-    if verb is not None and verb.text in _TIDY:
+    if verb is not None and "split" in verb.value:
+        ctx.verb_kind = "split"
+    elif verb is not None and verb.text in _TIDY:
         ctx.verb_kind = "tidy"
     elif verb is not None and "pick" in verb.value and "place" not in verb.value:
         ctx.verb_kind = "pick"
@@ -228,7 +239,21 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
         return _no_dest(objects, verb, toks)
     rel = toks[di]
     rel.used = True
-    return _destination(objects, rel, toks[di + 1 :], ctx)
+    place = _destination(objects, rel, toks[di + 1 :], ctx)
+    if _by_colour(toks) and isinstance(place, Place) and place.dest:
+        from dataclasses import replace
+
+        place = replace(place, dest=(place.dest[0].with_(match="same_color"),) + place.dest[1:])
+    return place
+
+
+def _by_colour(toks: list[Token]) -> bool:
+    """'sort the blocks by colour into the bowls': a colour match, wherever it is said."""
+    for a, b in zip(toks, toks[1:]):
+        if a.text in ("by", "according to") and b.kind == "COLORWORD":
+            _use([a, b])
+            return True
+    return False
 
 
 def _is_table(toks: list[Token]) -> bool:
@@ -284,8 +309,12 @@ def _antecedent(ref: Ref, ctx: Context) -> Ref:
     return ctx.objects
 
 
+_FETCH = frozenset({"get", "fetch", "bring", "take", "grab", "hold", "lift", "getting"})
+
+
 def _no_dest(objects: Ref, verb: Token | None, toks: list[Token]) -> Action:
-    if verb is not None and "pick" in verb.value and verb.text not in _TIDY:
+    fetch = verb is not None and verb.text in _FETCH
+    if verb is not None and ("pick" in verb.value or fetch) and verb.text not in _TIDY:
         return Pick(objects, " ".join(t.text for t in toks))
     return Place(objects, "in", (), text=" ".join(t.text for t in toks))
 
@@ -293,6 +322,8 @@ def _no_dest(objects: Ref, verb: Token | None, toks: list[Token]) -> Action:
 def _destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Action:
     """Where `objects` go: `rel` and the tokens after it."""
     relation = rel.value
+    if ctx.verb_kind == "split" and relation in ("above", "on", "in"):
+        relation = "between"  # 'spread the fruits over the two plates'
     text = " ".join(t.text for t in dest)
     if relation not in DOABLE_RELATIONS and relation != "out_of":
         _use(dest)
@@ -332,21 +363,25 @@ def _can_do() -> str:
 def _distribution(dest: list[Token], objects: Ref) -> tuple[int | None, bool, list[Token]]:
     """'on each plate' / ', two each' / 'one in each bowl': how many per destination."""
     per: int | None = None
+    each = False
     out: list[Token] = []
     for k, t in enumerate(dest):
         if t.kind == "QUANT" and t.value == "each":
             t.used = True
+            each = True
             prev = dest[k - 1] if k else None
             if prev is not None and prev.kind == "QUANT" and isinstance(prev.value, int):
                 per = prev.value
                 prev.used = True
                 if out and out[-1] is prev:
                     out.pop()
+            elif objects.quantity in ("half", "some"):
+                per = None  # 'half the fruit on each plate': shared out evenly
             else:
                 per = objects.count or 1
             continue
         out.append(t)
-    return per, per is not None, out
+    return per, each, out
 
 
 def _dest_refs(dest: list[Token], relation: str, ctx: Context) -> tuple[Ref, ...]:

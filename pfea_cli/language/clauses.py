@@ -8,8 +8,11 @@ from dataclasses import dataclass, field
 
 from pfea_cli.language.tokens import SENTENCE_END, Token
 
+_GERUND_KEEP = frozenset({"touching", "moving", "disturbing", "bumping", "knocking"})
 _DEST_HEADS = frozenset({"NAME", "CAT", "GEN", "COLOR", "LOC", "LETTER", "REST"})
-_DEST_ADJECTIVES = frozenset({"MATCH", "MISMATCH", "COLOR", "SIZE", "SUP", "POS", "SHAPE", "TAG"})
+_DEST_ADJECTIVES = frozenset(
+    {"MATCH", "MISMATCH", "COLOR", "SIZE", "SUP", "POS", "SHAPE", "TAG", "COLORWORD"}
+)
 """Words before a destination's noun ('their matching bowls', 'the big red plate')."""
 
 
@@ -64,7 +67,10 @@ def dest_index(toks: list[Token]) -> int | None:
             if t.value == "in" and k > 0:  # 'put the wrench in too': in what was said before
                 return k
             continue
-        head = next((u for u in after if u.kind not in _DEST_ADJECTIVES), after[0])
+        head = next(
+            (u for u in after if u.kind not in _DEST_ADJECTIVES and "same" not in u.text.split()),
+            after[0],
+        )
         if head.kind in _DEST_HEADS or head.kind in ("QUANT", "SUP", "SIZE", "POS"):
             return k
         if head.text in ("it", "them", "there", "one"):
@@ -88,7 +94,9 @@ def pieces(sentence: list[Token]) -> list[Piece]:
     out = [Piece([])]
     for k, t in enumerate(sentence):
         sep = _separator(t, sentence[k + 1] if k + 1 < len(sentence) else None)
-        if sep and out[-1].tokens:
+        if sep == "without" and out[-1].tokens:  # the word stays: it is the negation
+            out.append(Piece([t], "and"))
+        elif sep and out[-1].tokens:
             t.used = True
             out.append(Piece([], sep))
         elif sep:
@@ -104,6 +112,8 @@ def _separator(t: Token, nxt: Token | None = None) -> str:
         return ","
     if t.text == "but" and nxt is not None and nxt.kind in ("VERB", "NEG", "FILLER"):
         return "and"  # '... in the box but leave the A where it is'
+    if t.text == "without" and nxt is not None and nxt.text in _GERUND_KEEP:
+        return "without"  # '... on the plate without touching the cup'
     if t.kind == "CONJ" and t.text == "and":
         return "and"
     if t.kind == "SEQ":

@@ -123,6 +123,9 @@ class Keep:
 
     objects: Ref
     text: str = ""
+    negated: tuple[str, Ref] | None = None
+    """'do not put the banana ON THE PLATE': the relation and the words of the place, for
+    'just the other fruits' after it."""
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,7 @@ sponge' / '..., no, on the hexagon')."""
 from __future__ import annotations
 
 from pfea_cli.language.clauses import dest_index
-from pfea_cli.language.frames import Keep, Unclear
+from pfea_cli.language.frames import Keep, Ref, Unclear
 from pfea_cli.language.lexicon import CORRECTION, KEEP_VERBS, TABLE_WORDS
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
@@ -19,9 +19,11 @@ def _use(toks: list[Token]) -> None:
 def negated_keep(toks: list[Token]) -> Keep | None:
     """'don't touch the cup', 'do not move the blocks', 'never put the gum in the box'."""
     for k, t in enumerate(toks[:-1]):
-        if t.kind != "NEG" or t.text in ("no", "not", "nothing", "none"):
+        negation = t.kind == "NEG" and t.text not in ("no", "not", "nothing", "none")
+        if not negation and t.text != "without":
             continue
-        verb = next((u for u in toks[k + 1 : k + 3] if u.kind in ("VERB", "WORD")), None)
+        kinds = ("VERB", "WORD", "KEEPV")
+        verb = next((u for u in toks[k + 1 : k + 3] if u.kind in kinds), None)
         if verb is None or not (verb.text in KEEP_VERBS or verb.kind == "VERB"):
             continue
         rest = toks[toks.index(verb) + 1 :]
@@ -32,8 +34,17 @@ def negated_keep(toks: list[Token]) -> Keep | None:
         _use([t, verb])
         if di is not None:
             _use(rest[di:])  # 'don't put the gum in the box': it stays where it is
-        return Keep(ref, " ".join(u.text for u in toks))
+        return Keep(ref, " ".join(u.text for u in toks), negated=_negated_place(verb, rest, di))
     return None
+
+
+def _negated_place(verb: Token, rest: list[Token], di: int | None) -> tuple[str, Ref] | None:
+    """'do not put the banana on the plate': the move that was not wanted (relation, where),
+    for a following 'just the other fruits'."""
+    if verb.kind != "VERB" or di is None:
+        return None
+    where = parse_ref(copy_tokens(rest[di + 1 :]), pronouns=False)
+    return None if where is None else (str(rest[di].value), where)
 
 
 def keeps(toks: list[Token]) -> bool:

@@ -50,6 +50,7 @@ VERBS: dict[str, tuple[str, ...]] = {
     "place": (
         "put", "place", "move", "drop", "pack", "pack away", "store", "stow", "set", "lay",
         "transfer", "load", "get", "bring", "throw", "toss", "chuck", "pop", "stick", "dump",
+        "match", "match up", "pair up",
         "tidy", "tidy up", "tidy away", "put away", "clean up", "clear", "clear up", "organize",
         "sort", "sort out", "leave", "keep", "deposit", "shift", "slide", "carry", "take", "goes",
         "go", "belongs", "belong", "arrange", "position", "relocate", "park", "hand", "give",
@@ -57,7 +58,7 @@ VERBS: dict[str, tuple[str, ...]] = {
     ),
     "pick": ("pick up", "pick", "grab", "lift", "grasp", "hold", "take", "pick out"),
     "stack": (
-        "stack", "stack up", "build", "make", "pile up", "form", "create", "assemble",
+        "stack", "stack up", "build", "make", "pile up", "pile", "form", "create", "assemble",
     ),
     "split": ("divide", "split", "share", "share out", "distribute", "spread", "split up"),
     "line": ("line up", "line", "lay out", "order", "sort", "arrange", "put in a row", "row up"),
@@ -121,7 +122,7 @@ NUMBER_WORDS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, 
 ORDINALS = {"first": 1, "second": 2, "third": 3, "fourth": 4, "last": -1}
 
 GENERIC = (
-    "thing", "things", "object", "objects", "item", "items", "stuff", "everything",
+    "thing", "things", "object", "objects", "item", "items", "stuff", "everything", "whatever",
     "anything", "one", "ones", "piece", "pieces", "all of it", "it all", "all of them",
     "them all", "the lot", "whole lot", "everything else", "all the rest",
 )  # fmt: skip
@@ -208,7 +209,8 @@ SYMMETRY = {"symmetric": True, "symmetrical": True, "geometrically symmetric": T
             "nonsymmetric": False, "unsymmetric": False, "unsymmetrical": False}  # fmt: skip
 
 STACK_NOUNS = ("tower", "stack", "pile", "column", "heap", "pyramid")
-KEEP_VERBS = ("leave", "keep", "touch", "move", "disturb", "mess with")
+KEEP_VERBS = ("leave", "keep", "touch", "move", "disturb", "mess with", "touching", "moving",
+              "disturbing", "bumping", "bump", "knocking", "knock")  # fmt: skip
 MATCH_WORDS = ("same", "match", "matching", "matches", "matched", "own", "corresponding",
                "its own", "their own", "its", "their", "same as")  # fmt: skip
 MISMATCH_WORDS = ("different", "non matching", "nonmatching", "mismatched", "another",
@@ -223,7 +225,8 @@ SEQUENCE = ("then", "and then", "after that", "afterwards", "next", "finally", "
 CORRECTION = ("no wait", "wait", "sorry", "i mean", "i meant", "no sorry", "no no", "oops",
               "scratch that", "make that", "or rather", "rather", "no i mean", "no",
               "actually", "not that", "i said")  # fmt: skip
-GLUE = ("use", "used", "using", "come", "comes", "made", "has", "have", "having", "got",
+GLUE = ("use", "used", "using", "come", "comes", "made", "has", "have", "having", "got", "find",
+        "you'd", "you would", "would", "might", "normally", "usually",
         "is", "are", "people", "someone", "something", "anything", "one", "things",
         "ones", "in it", "on it", "in them", "on them", "the alphabet", "in the alphabet",
         "alphabet", "letter", "earlier", "later", "than", "like", "look", "looks", "for",
@@ -377,6 +380,8 @@ def lexicon() -> dict[str, Entry]:
     for word, sym in SYMMETRY.items():
         lex[word] = Entry("SYM", sym)
     add(STACK_NOUNS, "STACKNOUN")
+    add(("touch", "touching", "disturb", "disturbing", "bump", "bumping", "knock", "knocking",
+         "mess with"), "KEEPV")
     add(KEEP_WORDS, "KEEPW")
     add(CHOICE_WORDS, "CHOICE")
     add(SEQUENCE, "SEQ")

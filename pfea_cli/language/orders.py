@@ -47,10 +47,24 @@ def _read_order(toks: list[Token]) -> tuple[str, str] | None:
             return (key or "auto", direction)
     found = _range(toks) or _first(toks)
     if found is not None:
+        _glue(toks)
         return found
     if key is not None and _by(toks):
         return (key, "asc")
+    if any(t.text in ("reverse", "reversed", "backwards") for t in toks):
+        _reverse(toks)  # 'in reverse order', 'backwards': the usual order, turned round
+        return ("auto", "desc")
     return None
+
+
+def _glue(toks: list[Token]) -> None:
+    for t in toks:
+        if t.text in _GLUE:
+            t.used = True
+
+
+_GLUE = frozenset({"ordered by", "sorted by", "based on", "according to", "in order of",
+                   "order", "number of", "the number of", "by", "in order"})  # fmt: skip
 
 
 def _reverse(toks: list[Token]) -> bool:
@@ -74,13 +88,48 @@ def _key(toks: list[Token]) -> str | None:
 
 
 def _by(toks: list[Token]) -> bool:
-    by = [t for t in toks if t.text in ("by", "according to", "based on", "in order of", "of")]
+    by = [t for t in toks if t.text in ("by", "according to", "based on", "in order of", "of",
+                                        "ordered by", "sorted by")]  # fmt: skip
     _use(*by, *(t for t in toks if t.text == "order"))
     return bool(by) or any(t.text == "order" for t in toks)
 
 
+def _letter_range(toks: list[Token]) -> tuple[str, str] | None:
+    """'from A to P', 'A to P': alphabetical, in the direction said."""
+    for k, t in enumerate(toks[:-2]):
+        b = toks[k + 2]
+        if t.kind == "LETTER" and toks[k + 1].text in ("to", "up to") and b.kind == "LETTER":
+            _use(t, toks[k + 1], b)
+            if k > 0 and toks[k - 1].text == "from":
+                _use(toks[k - 1])
+            return ("letter", "asc" if str(t.value) <= str(b.value) else "desc")
+    return None
+
+
+def _span_range(toks: list[Token]) -> tuple[str, str] | None:
+    """'from the one with the most sides to the one with the fewest': the ends are phrases."""
+    texts = [t.text for t in toks]
+    if "from" not in texts or "to" not in texts[texts.index("from") :]:
+        return None
+    f = texts.index("from")
+    m = f + texts[f:].index("to")
+    first = next((t for t in toks[f + 1 : m] if t.text in _ENDS), None)
+    last = next((t for t in toks[m + 1 :] if t.text in _ENDS), None)
+    if first is None or last is None or _ENDS[first.text][1] == _ENDS[last.text][1]:
+        return None
+    _use(toks[f], toks[m], first, last)
+    for t in toks[f + 1 :]:
+        if t.text in ("the", "one", "ones", "with", "that", "has", "have") or t.text in _SIDES:
+            t.used = True
+    key = _key(toks) or _ENDS[first.text][0]
+    return (key, "asc" if _ENDS[first.text][1] == "min" else "desc")
+
+
 def _range(toks: list[Token]) -> tuple[str, str] | None:
     """'from fewest to most corners', 'smallest to biggest', 'from a to z'."""
+    found = _letter_range(toks) or _span_range(toks)
+    if found is not None:
+        return found
     for k, t in enumerate(toks[:-2]):
         a = t if t.text in _ENDS or t.kind == "LETTER" else None
         if a is None or toks[k + 1].text not in ("to", "up to"):

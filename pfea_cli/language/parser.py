@@ -89,7 +89,7 @@ def _joins(p: Piece, prev: Piece, prev_tokens: list[Token]) -> bool:
     opener = next((t for t in p.tokens if t.kind != "PUNCT"), None)
     if opener is not None and (opener.kind == "CORR" or opener.text in _CORRECTIONS):
         return True  # ', sorry, I meant the sponge': corrects the clause before
-    if p.verb is not None:
+    if p.verb is not None or any(t.kind == "KEEPV" for t in p.tokens):
         return False
     if p.any_verb:  # 'the sponge and the soap put away in the box': the subject goes on
         return prev.bare and prev.verb is None

@@ -20,7 +20,7 @@ MASS_NOUNS = frozenset({"fruit", "stationery", "stationary", "stuff", "food", "c
 _PLURAL_GENERIC = frozenset({"things", "objects", "items", "stuff", "everything", "ones",
                              "pieces", "all of it", "it all", "all of them", "them all",
                              "the lot", "whole lot", "everything else", "all the rest",
-                             "anything"})  # fmt: skip
+                             "anything", "whatever"})  # fmt: skip
 _SIDES_WORDS = frozenset({"sides", "side", "corners", "corner", "vertices", "edges"})
 _NOMINAL = frozenset({"NAME", "CAT", "GEN", "REST", "LETTER", "COLOR", "TAG", "SYM"})
 
@@ -228,6 +228,23 @@ def _read(toks: list[Token], acc: _Acc, pronouns: bool) -> None:
     while k < len(toks):
         k = _step(toks, k, acc, pronouns)
     _relative_glue(toks, acc)
+    _alphabet_position(toks, acc)
+
+
+def _alphabet_position(toks: list[Token], acc: _Acc) -> None:
+    """'the first letter of the alphabet', 'the last letter': first or last alphabetically."""
+    said = next((t for t in toks if t.text in ("first", "last") and not t.used), None)
+    ordinal = acc.ordinal if acc.ordinal in (1, -1) else None
+    if said is not None and any("alphabet" in t.text for t in toks):
+        ordinal = 1 if said.text == "first" else -1
+        said.used = True
+    if ordinal is None or "letter" not in acc.categories:
+        return
+    acc.superlative = ("letter", "min" if ordinal == 1 else "max")
+    acc.ordinal = None
+    for t in toks:
+        if t.text in ("of", "the alphabet", "alphabet", "in the alphabet") or t.kind == "DET":
+            t.used = True
 
 
 def _step(toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int:
@@ -297,7 +314,7 @@ def _location(toks: list[Token], k: int, acc: _Acc) -> int:
             t.used = True
         acc.location = "table"
         return j + 1
-    if j < len(toks) and toks[j].kind == "POS" and toks[k].value == "on":
+    if j < len(toks) and toks[j].kind in ("POS", "SUP") and toks[k].value in ("on", "in"):
         for t in toks[k : j + 1]:  # 'the one on the left', 'the thing on the right'
             t.used = True
         acc.superlative = toks[j].value
@@ -423,7 +440,7 @@ def _relative_glue(toks: list[Token], acc: _Acc) -> None:
             or acc.not_categories or acc.symmetric is not None):  # fmt: skip
         return
     for t in toks:
-        if not t.used and t.kind in ("REL", "NEG", "GLUE", "AUX", "WORD_GLUE"):
+        if not t.used and t.kind in ("REL", "NEG", "GLUE", "AUX", "UNSUP"):
             t.used = True
         if not t.used and t.kind == "CAT" and t.text in ("alphabet",):
             t.used = True

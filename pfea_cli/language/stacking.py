@@ -10,7 +10,7 @@ from pfea_cli.language.orders import read_direction, read_order
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
 
-_STACK_TEXT = frozenset({"stack", "stack up", "pile up", "tower"})
+_STACK_TEXT = frozenset({"stack", "stack up", "pile up", "pile", "tower", "stacking", "piling"})
 _LINE_TEXT = frozenset({"line up", "line", "lay out", "put in a row", "row up"})
 _ENDS = frozenset({"bottom", "top", "base"})
 
@@ -201,6 +201,8 @@ def read_match(dest: list[Token], ref: Ref) -> Ref:
     """'the bowl of the same colour', 'a bowl that doesn't match its colour', 'bowls so that
     none of them ends up in its own colour': pair objects with containers by colour."""
     kinds = {t.kind for t in dest} | {"MATCH" for t in dest if "same" in t.text.split()}
+    if kinds & {"MISMATCH"} and any("match" in t.text for t in dest):
+        kinds.add("COLORWORD")  # 'bowls that don't match'
     texts = [t.text for t in dest]
     by_colour = any(a in ("by", "according to") and b in ("color", "colors")
                     for a, b in zip(texts, texts[1:]))  # fmt: skip
