@@ -141,6 +141,8 @@ def _refuse_location(p: Place, scene: Scene) -> None:
 
 def _destinations(p: Place, objs: list[ObjectView], scene: Scene, draft: Draft) -> list[ObjectView]:
     if not p.dest:
+        if not p.tidy:  # 'put the cup': where?
+            raise Refusal(f"where should I put {the(objs)}?", asks=True)
         return [_default_dest(objs, scene)]
     out: list[ObjectView] = []
     for ref in p.dest:

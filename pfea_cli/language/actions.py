@@ -230,6 +230,8 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
     if verb is not None and verb.text in _TIDY and _is_table(obj_toks):
         _use(obj_toks)  # 'clear the table': everything on it
         objects = Ref(words="everything", generic=True, plural=True, location="table")
+        if di is None:
+            return Place(objects, "in", (), tidy=True, text=" ".join(t.text for t in toks))
     else:
         obj_toks, alternatives = _alternative_dest(obj_toks, di, toks)
         objects = _objects(obj_toks, ctx, verb)
@@ -316,7 +318,24 @@ def _no_dest(objects: Ref, verb: Token | None, toks: list[Token]) -> Action:
     fetch = verb is not None and verb.text in _FETCH
     if verb is not None and ("pick" in verb.value or fetch) and verb.text not in _TIDY:
         return Pick(objects, " ".join(t.text for t in toks))
-    return Place(objects, "in", (), text=" ".join(t.text for t in toks))
+    side = _side_of_table(toks)
+    if side:  # 'put the apple on the left': of what?
+        raise Unclear(f"{side.capitalize()} of what? Say for example 'to the {side} of the plate'",
+                      slot="")  # fmt: skip
+    tidy = verb is None or verb.text in _TIDY or any(t.text in ("away", "tidy") for t in toks)
+    return Place(objects, "in", (), tidy=tidy, text=" ".join(t.text for t in toks))
+
+
+def _side_of_table(toks: list[Token]) -> str:
+    """'on the left', 'on the right side', 'to the left' at the end of a clause with no
+    destination: a side of the table, which pfea cannot aim at without a reference."""
+    content = [t for t in toks if not t.function]
+    tail = content[-2:] if content and content[-1].text == "side" else content[-1:]
+    if tail and tail[0].kind == "POS" and tail[0].text in ("left", "right", "front", "back"):
+        for t in toks[toks.index(tail[0]) - 2 :]:
+            t.used = True
+        return tail[0].text
+    return ""
 
 
 def _destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Action:
@@ -331,11 +350,15 @@ def _destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> A
         raise Unclear(f"I can't put things {words} something; {_can_do()}", (rel.text,))
     per_dest, spread, dest = _distribution(dest, objects)
     loc = next((t for t in dest if t.kind == "LOC"), None)
-    if loc is not None and loc.text in TABLE_WORDS and ctx.verb_kind in ("tidy", "pick"):
+    if loc is not None and loc.text in ("side", "edge", "corner", "middle", "center", "centre"):
+        pos = next((t.text for t in dest if t.kind == "POS"), "")
+        _use(dest)  # 'on the right side', 'in the middle': of the table, with nothing to aim at
+        where = f"{pos.capitalize()} of what?" if pos else f"The {loc.text} of what?"
+        raise Unclear(f"{where} Say for example 'next to the plate'", slot="")
         _use(dest)  # 'organize the tools on the desk': where they are, not where they go
         if ctx.verb_kind == "pick":
             return Pick(objects.with_(location="table"), text)
-        return Place(objects.with_(location="table"), "in", (), text=text)
+        return Place(objects.with_(location="table"), "in", (), tidy=True, text=text)
     if loc is not None and parse_ref(keeping.copy_tokens(dest)) is None:
         _use(dest)
         return Place(objects, relation, (), location=loc.text, text=text)

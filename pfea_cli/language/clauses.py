@@ -71,7 +71,11 @@ def dest_index(toks: list[Token]) -> int | None:
             (u for u in after if u.kind not in _DEST_ADJECTIVES and "same" not in u.text.split()),
             after[0],
         )
-        if head.kind in _DEST_HEADS or head.kind in ("QUANT", "SUP", "SIZE", "POS"):
+        if head.kind in _DEST_HEADS:
+            return k
+        if head.kind in ("QUANT", "SUP", "SIZE", "POS") and any(
+            u.kind in _DEST_HEADS for u in after[after.index(head) + 1 :]
+        ):  # 'on the left plate' - but 'on the left' alone is no object
             return k
         if head.text in ("it", "them", "there", "one"):
             return k
@@ -104,7 +108,11 @@ def pieces(sentence: list[Token]) -> list[Piece]:
             out[-1].sep = out[-1].sep or sep
         else:
             out[-1].tokens.append(t)
-    return [p for p in out if any(not t.function and not t.used for t in p.tokens)]
+    return [
+        p
+        for p in out
+        if any((not t.function or t.kind == "CORR") and not t.used for t in p.tokens)
+    ]
 
 
 def _separator(t: Token, nxt: Token | None = None) -> str:

@@ -85,6 +85,8 @@ class Place:
     """'two fruits on each plate', 'one block in each bowl'."""
     spread: bool = False
     """'divide / share X between A and B': every destination gets some."""
+    tidy: bool = False
+    """'tidy / organize / put away X': with no destination said, where such things belong."""
     text: str = ""
 
 

@@ -77,6 +77,10 @@ def corrected(toks: list[Token]) -> list[Token]:
     while j < len(toks) and (toks[j].text in CORRECTION or toks[j].kind == "PUNCT"):
         j += 1
     left, right = toks[:k], toks[j:]
+    if right and any(t.kind == "VERB" for t in right) and any(t.kind == "VERB" for t in left):
+        # '... in the box, actually put it on the plate': the whole clause is said again
+        _use(toks[:j])
+        return _with_antecedent(left, right)
     if not right or parse_ref(copy_tokens(right)) is None and right[0].kind != "REL":
         return toks
     _use(toks[k:j])
@@ -91,6 +95,19 @@ def corrected(toks: list[Token]) -> list[Token]:
         out = left[: verb + 1] + right + tail
     _use([t for t in left if t not in out])
     return out
+
+
+def _with_antecedent(left: list[Token], right: list[Token]) -> list[Token]:
+    """The corrected clause, its 'it' / 'them' standing for the first clause's objects."""
+    pronoun = next((t for t in right if t.text in ("it", "them") and not t.used), None)
+    if pronoun is None:
+        return right
+    verb = next((n for n, t in enumerate(left) if t.kind == "VERB"), -1)
+    di = dest_index(left)
+    objects = left[verb + 1 : di] if di is not None else left[verb + 1 :]
+    k = right.index(pronoun)
+    pronoun.used = True
+    return right[:k] + copy_tokens(objects) + right[k + 1 :]
 
 
 def copy_tokens(toks: list[Token]) -> list[Token]:

@@ -31,6 +31,11 @@ FILLERS = (
     "sequentially", "in sequence", "in turn", "one after another", "one after the other",
     "and then", "one by one", "one at a time", "for now", "too", "as well", "away",
     "do me a favour and", "do me a favor and", "be a dear and", "there", "it",
+    "would you be so kind as to", "be so kind as to", "if you don't mind", "if you do not mind",
+    "possibly", "i'd appreciate it if you could", "i would appreciate it if you could",
+    "i'd appreciate it if you would", "mate", "buddy", "pal", "my friend", "if possible",
+    "when you can", "when you get a chance", "at some point", "right now", "straight away",
+    "at once", "for me thanks", "cheers mate", "thank you very much", "many thanks",
 )  # fmt: skip
 """Words that carry no content in a command. 'then', 'first', 'too', 'it', 'there' are also
 read by the parser where they matter (sequence, 'X too', pronouns); left over, they are filler."""

@@ -27,7 +27,7 @@ def parse(text: str) -> Command:
     ctx = actions.Context()
     out: list[Action] = []
     _discourse_openers(toks)
-    for sentence in sentences(toks):
+    for sentence in _corrections_joined(sentences(toks)):
         for clause in merge(pieces(sentence)):
             out += actions.parse_clause(clause, ctx)
     out = _finish(out, ctx)
@@ -46,6 +46,19 @@ def _discourse_openers(toks: list[Token]) -> None:
         if first and t.text in _OPENERS and toks[k + 1].is_("PUNCT", ","):
             t.used = True
             toks[k + 1].used = True
+
+
+def _corrections_joined(said: list[list[Token]]) -> list[list[Token]]:
+    """'Put the apple on the plate. Sorry, the pear.': a sentence that opens with a correction
+    corrects the one before it."""
+    out: list[list[Token]] = []
+    for sentence in said:
+        first = next((t for t in sentence if t.kind != "PUNCT"), None)
+        if out and first is not None and (first.kind == "CORR" or first.text in _CORRECTIONS):
+            out[-1] = out[-1] + [Token(",", "PUNCT", ",", -1, used=True)] + sentence
+        else:
+            out.append(sentence)
+    return out
 
 
 def merge(ps: list[Piece]) -> list[list[Token]]:

@@ -54,6 +54,8 @@ class _Acc:
     alternatives: list[Ref] = field(default_factory=list)
     exclude: list[Ref] = field(default_factory=list)
     negate_next: bool = False
+    one: bool = False
+    """Said with 'a' / 'an'."""
 
 
 def letter_names() -> dict[str, str]:
@@ -348,6 +350,8 @@ _COUNTED = frozenset({"CAT", "NAME", "COLOR", "GEN", "SIZE", "SUP", "POS"})
 
 def _det(t: Token, acc: _Acc, negate: bool) -> None:
     acc.definite = acc.definite and t.text not in ("a", "an")
+    if t.text in ("a", "an"):
+        acc.one = True  # 'a fruit': one of them, even of a word that is otherwise all
 
 
 def _name(t: Token, acc: _Acc, negate: bool) -> None:
@@ -363,7 +367,8 @@ def _letter_name(t: Token, acc: _Acc, negate: bool) -> None:
 
 def _category(t: Token, acc: _Acc, negate: bool) -> None:
     (acc.not_categories if negate else acc.categories).append(t.value)
-    acc.plural = acc.plural or t.text.endswith("s") or t.text in MASS_NOUNS
+    mass = t.text in MASS_NOUNS and not acc.one  # 'the fruit' is all of it; 'a fruit' is one
+    acc.plural = acc.plural or t.text.endswith("s") or mass
 
 
 def _generic(t: Token, acc: _Acc, negate: bool) -> None:
