@@ -16,6 +16,7 @@ from pfea_cli.agent.resolve import Refusal, Scene
 from pfea_cli.agent.rules_plan import Draft, plan_command
 from pfea_cli.knowledge import goals
 from pfea_cli.knowledge.geometry import DEFAULT_VIEW, View
+from pfea_cli.language import dialog
 from pfea_cli.language.frames import Unclear
 from pfea_cli.language.parser import parse
 from pfea_cli.messages import Observation, Plan, Program, Step, Verdict
@@ -32,6 +33,8 @@ class RulesBrain:
         self.view = view
 
     def plan(self, instruction: str, obs: Observation, feedback: str = "") -> Plan:
+        if dialog.asks_what_is_seen(instruction):
+            return Plan(steps=(), expected_outcome="", message=_what_i_see(obs))
         try:
             cmd = parse(instruction)
         except Unclear as exc:
@@ -87,6 +90,14 @@ class RulesBrain:
         if problems:
             return Verdict(False, "; ".join(problems))
         return Verdict(True, plan.expected_outcome)
+
+
+def _what_i_see(obs: Observation) -> str:
+    labels = [o.label for o in obs.objects]
+    if not labels:
+        return "I don't see anything on the table"
+    listed = ", ".join(f"the {lab}" for lab in labels[:-1]) + f" and the {labels[-1]}"
+    return f"I see {listed if len(labels) > 1 else 'the ' + labels[0]}"
 
 
 def _past(verb: str) -> str:

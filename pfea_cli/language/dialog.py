@@ -106,3 +106,16 @@ def fill_slot(instruction: str, slot: str, answer: str) -> str:
         if m:
             return f"{instruction[: m[0].start()]}{answer}{instruction[m[0].end() :]}"
     return f"{instruction.rstrip(' .!?')} {answer}"
+
+
+_WHAT_SEEN = re.compile(
+    r"^\s*(?:hey |ok |okay |so |uh |um )*(?:what|which things?|which objects?) "
+    r"(?:do|can) you see|^\s*what(?:'s|s| is| are| all is) (?:on|in front of you|there)|"
+    r"^\s*(?:tell me |list )?(?:what|everything) (?:you see|is on the table|you can see)",
+    re.I,
+)
+
+
+def asks_what_is_seen(text: str) -> bool:
+    """'what do you see?', 'what's on the table?', 'tell me what you see'."""
+    return bool(_WHAT_SEEN.search(text))
