@@ -118,8 +118,9 @@ def _span_range(toks: list[Token]) -> tuple[str, str] | None:
     if first is None or last is None or _ENDS[first.text][1] == _ENDS[last.text][1]:
         return None
     _use(toks[f], toks[m], first, last)
+    words = ("the", "one", "ones", "with", "that", "has", "have", "at", "on", "bottom", "top")
     for t in toks[f + 1 :]:
-        if t.text in ("the", "one", "ones", "with", "that", "has", "have") or t.text in _SIDES:
+        if t.text in words or t.text in _SIDES:
             t.used = True
     key = _key(toks) or _ENDS[first.text][0]
     return (key, "asc" if _ENDS[first.text][1] == "min" else "desc")
