@@ -227,7 +227,7 @@ class AudioSettings:
 @dataclass(frozen=True)
 class AsrSettings:
     engine: str = "faster-whisper"
-    """'faster-whisper' (embedded Whisper base), 'sensevoice' (funasr)."""
+    """'faster-whisper' (embedded Whisper base), 'sensevoice' (funasr), 'wyoming' (a server)."""
     model: str = "base"
     """faster-whisper: 'base' or 'tiny.en' (embedded) or a CTranslate2 directory; sensevoice: hub
     id 'iic/SenseVoiceSmall' or a local directory."""
@@ -262,8 +262,7 @@ class AsrSettings:
     """Whole transcripts Whisper makes up on silence and noise (compared without case and
     punctuation); dropped, never run as commands."""
     nonspeech_events: tuple[str, ...] = ("BGM", "Applause", "Laughter", "Cry", "Sneeze", "Cough")
-    """SenseVoice: audio-event tags that mean the sound was not a spoken command (dropped, like
-    its 'nospeech' language tag)."""
+    """SenseVoice: audio-event tags meaning no spoken command (dropped, like 'nospeech')."""
     confirm_logprob: float = -1.0
     """Whisper: a command whose average token log-probability (natural log, <= 0) is below
     this is asked back ("Did you mean: ...?") before anything moves; -1e9 never asks."""
@@ -274,10 +273,13 @@ class AsrSettings:
     threads: int = 0
     """CPU threads for the engine; 0: the engine's default."""
     cache_dir: str = ""
-    """Where the embedded Whisper base weights are joined once; empty: $XDG_CACHE_HOME/pfea (or
-    ~/.cache/pfea)."""
+    """Where the embedded Whisper base is joined; empty: $XDG_CACHE_HOME/pfea, ~/.cache/pfea."""
     use_itn: bool = True
     """sensevoice: inverse text normalisation (punctuation, digits)."""
+    uri: str = ""
+    """wyoming: the server, 'tcp://HOST:PORT' (wyoming-faster-whisper: 10300) or 'unix:///PATH'."""
+    timeout_s: float = 30.0
+    """wyoming: seconds to wait for the connection and for each reply (the transcript)."""
 
 
 @dataclass(frozen=True)
@@ -293,7 +295,7 @@ class TtsSettings:
     gap_s: float = 0.25
     """Silence between queued sentences, seconds."""
     timeout_s: float = 30.0
-    """CosyVoice server: seconds to wait for the connection and for each chunk of audio."""
+    """CosyVoice, Wyoming servers: seconds to wait for the connection and each chunk of audio."""
 
 
 @dataclass(frozen=True)

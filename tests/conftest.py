@@ -65,3 +65,21 @@ def rendered_scene():
             return world.render(), world.true_views(), world.camera
 
     return render
+
+
+@pytest.fixture(scope="session")
+def wyoming_asr(tmp_path_factory):
+    """wyoming-faster-whisper on a free loopback port, with the embedded tiny.en (no download)."""
+    from tests.support.wyoming_servers import asr_server
+
+    with asr_server(tmp_path_factory.mktemp("wyoming-asr")) as srv:
+        yield srv.start()
+
+
+@pytest.fixture(scope="session")
+def wyoming_tts(tmp_path_factory):
+    """wyoming-piper on a free loopback port, with the embedded joe voice (no download)."""
+    from tests.support.wyoming_servers import tts_server
+
+    with tts_server(tmp_path_factory.mktemp("wyoming-tts")) as srv:
+        yield srv.start()

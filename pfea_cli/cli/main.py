@@ -12,7 +12,18 @@ from typing import Annotated, Any
 import typer
 from rich.markup import escape
 
-from pfea_cli.cli import agent, asr_bench, bench, calibrate, jaka, perception, sim, sim_bench, voice
+from pfea_cli.cli import (
+    agent,
+    asr_bench,
+    bench,
+    calibrate,
+    jaka,
+    perception,
+    serve,
+    sim,
+    sim_bench,
+    voice,
+)
 from pfea_cli.cli import common as cli_common
 from pfea_cli.cli import config as config_cli
 
@@ -41,6 +52,7 @@ COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (
     ("send", voice.send),
     ("stop", voice.stop),
     ("shutdown", voice.shutdown),
+    ("serve", serve.serve),
     ("jaka-emulator", jaka.jaka_emulator),
     ("bench", bench.bench),
     ("perception-bench", perception.perception_bench),

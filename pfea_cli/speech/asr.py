@@ -33,6 +33,7 @@ class Transcriber(Protocol):
 ENGINES: dict[str, tuple[str, str, tuple[str, ...]]] = {
     "faster-whisper": ("pfea_cli.speech.whisper", "WhisperTranscriber", ("faster_whisper",)),
     "sensevoice": ("pfea_cli.speech.sensevoice", "SenseVoiceTranscriber", ("funasr", "torch")),
+    "wyoming": ("pfea_cli.speech.wyoming", "WyomingTranscriber", ("wyoming",)),
 }
 
 

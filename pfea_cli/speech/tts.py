@@ -33,7 +33,7 @@ class Voice:
 
     name: str
     engine: str
-    """'piper', 'espeak', 'cosyvoice'."""
+    """'piper', 'espeak', 'cosyvoice', 'wyoming'."""
     model: str = ""
     """piper: .onnx path (empty: the embedded joe voice); cosyvoice: local model directory."""
     speaker: str = ""
@@ -50,6 +50,10 @@ class Voice:
     """cosyvoice zero-shot: WAV of the voice to clone (relative to the voice file)."""
     prompt_text: str = ""
     """cosyvoice zero-shot: what is said in `prompt_wav`."""
+    uri: str = ""
+    """wyoming: the text-to-speech server, 'tcp://HOST:PORT' (wyoming-piper listens on 10200)."""
+    voice: str = ""
+    """wyoming: a voice the server offers (its info lists them); empty: the server's default."""
     path: str = ""
     """The file this voice was read from."""
 
@@ -65,6 +69,7 @@ ENGINES: dict[str, tuple[str, str]] = {
     "piper": ("pfea_cli.speech.piper", "PiperSpeaker"),
     "espeak": ("pfea_cli.speech.espeak", "EspeakSpeaker"),
     "cosyvoice": ("pfea_cli.speech.cosyvoice", "build_cosyvoice"),
+    "wyoming": ("pfea_cli.speech.wyoming", "WyomingSpeaker"),
 }
 
 

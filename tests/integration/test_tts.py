@@ -25,10 +25,10 @@ from tests.support.voice import piper, speech_16k, utterance, whisper, words
 
 def test_repository_voices_load() -> None:
     names = list_voices(TtsSettings())
-    assert {"joe", "espeak", "cosyvoice-sft", "cosyvoice-clone"} <= set(names)
+    assert {"joe", "espeak", "cosyvoice-sft", "cosyvoice-clone", "wyoming"} <= set(names)
     for name in names:
         voice = load_voice(name, TtsSettings())
-        assert voice.engine in ("piper", "espeak", "cosyvoice")
+        assert voice.engine in ("piper", "espeak", "cosyvoice", "wyoming")
     clone = load_voice("cosyvoice-clone", TtsSettings())
     assert clone.prompt_wav.endswith("voices/prompts/joe-prompt.wav")
 
