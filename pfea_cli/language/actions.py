@@ -355,6 +355,7 @@ def _destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> A
         _use(dest)  # 'on the right side', 'in the middle': of the table, with nothing to aim at
         where = f"{pos.capitalize()} of what?" if pos else f"The {loc.text} of what?"
         raise Unclear(f"{where} Say for example 'next to the plate'", slot="")
+    if loc is not None and loc.text in TABLE_WORDS and ctx.verb_kind in ("tidy", "pick"):
         _use(dest)  # 'organize the tools on the desk': where they are, not where they go
         if ctx.verb_kind == "pick":
             return Pick(objects.with_(location="table"), text)
