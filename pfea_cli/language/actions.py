@@ -23,7 +23,8 @@ _SUBJECT_VERBS = frozenset({"goes", "go", "belongs", "belong"})
 _REPEAT = frozenset({"do the same", "the same", "same", "same goes", "same thing", "likewise"})
 _TOO = frozenset({"too", "as well", "also", "again"})
 _PILED = frozenset({"on top of each other", "on top of one another", "one on top of the other",
-                    "one on top of another", "on each other"})  # fmt: skip
+                    "one on top of another", "on each other", "on top of the others",
+                    "on top of the other ones"})  # fmt: skip
 """'put the blocks on top of each other': a stack, whatever the verb."""
 _RELATION_WORDS = {"under": "under", "above": "on top of", "against": "against",
                    "away_from": "away from", "before": "before"}  # fmt: skip
@@ -98,6 +99,14 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     refusals.non_command(toks)
     keep = keeping.negated_keep(toks)
     if keep is not None:
+        if keep.objects.pronoun:  # 'everything except the blocks, don't touch them'
+            last = ctx.objects
+            said = Ref(words="them", names=tuple(n for x in last.exclude for n in x.names),
+                       categories=tuple(c for x in last.exclude for c in x.categories),
+                       plural=True) if last is not None and last.exclude else last  # fmt: skip
+            if said is None:
+                raise Unclear("Which objects do you mean by 'them'?", slot="them")
+            keep = Keep(said, keep.text, keep.negated)
         return _done(ctx, keep)
     verb = next((t for t in toks if t.kind == "VERB"), None)
     rep = _repeat_marker(toks)

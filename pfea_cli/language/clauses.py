@@ -109,9 +109,7 @@ def pieces(sentence: list[Token]) -> list[Piece]:
         else:
             out[-1].tokens.append(t)
     return [
-        p
-        for p in out
-        if any((not t.function or t.kind == "CORR") and not t.used for t in p.tokens)
+        p for p in out if any((not t.function or t.kind == "CORR") and not t.used for t in p.tokens)
     ]
 
 

@@ -134,6 +134,7 @@ GENERIC = (
 """Nouns that name any movable object ('the red one', 'everything', 'two things')."""
 
 REST = ("rest", "the rest", "remaining", "remainder", "others", "the others", "other ones",
+        "anything else", "all else",
         "everything else", "all the rest", "the remaining ones", "leftovers", "other")  # fmt: skip
 
 EXCEPT = (
@@ -385,8 +386,20 @@ def lexicon() -> dict[str, Entry]:
     for word, sym in SYMMETRY.items():
         lex[word] = Entry("SYM", sym)
     add(STACK_NOUNS, "STACKNOUN")
-    add(("touch", "touching", "disturb", "disturbing", "bump", "bumping", "knock", "knocking",
-         "mess with"), "KEEPV")
+    add(
+        (
+            "touch",
+            "touching",
+            "disturb",
+            "disturbing",
+            "bump",
+            "bumping",
+            "knock",
+            "knocking",
+            "mess with",
+        ),
+        "KEEPV",
+    )
     add(KEEP_WORDS, "KEEPW")
     add(CHOICE_WORDS, "CHOICE")
     add(SEQUENCE, "SEQ")
@@ -399,7 +412,6 @@ def lexicon() -> dict[str, Entry]:
         (
             "nothing else",
             "nothing more",
-            "anything else",
             "no more",
             "and that's it",
             "that's all",

@@ -114,7 +114,7 @@ def _joins(p: Piece, prev: Piece, prev_tokens: list[Token]) -> bool:
         return True  # ', two each'
     prev_is_stack = actions.is_stack_clause(prev_tokens)
     if p.has_dest:  # 'put the apple | and the pear on the plate': the list goes on
-        return not prev.has_dest and not prev_is_stack
+        return not prev.has_dest
     if actions.is_between_open(prev_tokens) or prev_is_stack:
         return True
     if p.sep == "then" or actions.says_too(p.tokens):

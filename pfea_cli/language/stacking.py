@@ -67,6 +67,8 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
     if di is not None:
         body[di].used = True
         base = parse_ref(base_toks, pronouns=False)
+        if base is not None and base.rest and not base.categories:
+            base = None  # 'stack every block on top of the others': on each other
     if objects is None and not seq:
         objects = Ref(words="blocks", categories=("block", "letter"), plural=True)
     if objects is not None and not objects.plural and base is not None and not seq:
