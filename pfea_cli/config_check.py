@@ -79,6 +79,7 @@ RANGES: dict[str, str] = {
     "audio.max_utterance_s": "> 0",
     "audio.recalibrate_after_s": "> 0",
     "audio.echo_tail_s": ">= 0",
+    "asr.timeout_s": "> 0",
     "asr.beam_size": ">= 1, <= 100",
     "asr.drop_no_speech_prob": ">= 0, <= 1",
     "asr.drop_logprob": "<= 0",

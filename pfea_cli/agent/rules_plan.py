@@ -105,7 +105,7 @@ def _place(p: Place, scene: Scene, draft: Draft) -> None:
         scene.rest_of = list(objs)  # 'some of the fruits here and the rest there'
         objs = sorted(objs, key=_size)[: max(1, len(objs) // 2)]
     if p.relation == "between" and not spread:
-        raise Refusal("I can't put things between two others yet; say 'next to' one of them")
+        return _between(p, objs, scene, draft)
     if p.relation in SIDE:
         return _beside(p, objs, scene, draft)
     match = p.dest[0].match if p.dest else ""
@@ -236,6 +236,22 @@ def _beside(p: Place, objs: list[ObjectView], scene: Scene, draft: Draft) -> Non
                          f"{_side_words(p.relation)} the {anchor.label}")  # fmt: skip
     draft.moved |= {o.name for o in objs}
     draft.anchors.add(anchor.name)
+
+
+def _between(p: Place, objs: list[ObjectView], scene: Scene, draft: Draft) -> None:
+    """'put the eraser between the stapler and the box'."""
+    pool = list(scene.obs.objects)
+    refs = [resolve(r.with_(plural=False), scene, pool)[0] for r in p.dest]
+    if len(refs) != 2 or len(objs) != 1:
+        raise Refusal("between which two? Say for example 'between the cup and the plate'")
+    (o,), (a, b) = objs, refs
+    clauses = [{"pred": "near", "objects": [o.name], "reference": r.name} for r in (a, b)]
+    text = f"Put the {o.label} between the {a.label} and the {b.label}."
+    draft.add(Step(text, "put_between", (o.label, a.label, b.label)), None)
+    draft.goal += clauses
+    draft.outcome.append(f"the {o.label} is between the {a.label} and the {b.label}")
+    draft.moved.add(o.name)
+    draft.anchors |= {a.name, b.name}
 
 
 def _side_words(relation: str) -> str:

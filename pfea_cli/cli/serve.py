@@ -7,9 +7,9 @@ import threading
 from typing import Annotated
 
 import typer
-from rich.markup import escape
 
 from pfea_cli.cli import common as cli_common
+from pfea_cli.cli.common import plain
 from pfea_cli.cli.voice import Frames, Scene, Seed
 from pfea_cli.sim.banner import quiet_stdout
 
@@ -43,7 +43,7 @@ def serve(wyoming: Uri, scene: Scene = None, seed: Seed = None, frames: Frames =
 
     def shown(text: str, reply: Reply) -> None:
         kind = "asked" if reply.asks else "handled" if reply.handled else "not handled"
-        console.print(f"heard: [italic]{escape(text)}[/italic] -> {kind}: {escape(reply.text)}")
+        console.print(f"heard: [italic]{plain(text)}[/italic] -> {kind}: {plain(reply.text)}")
 
     with cli_common.user_errors(OpenError, ServeError):
         uri = listen_uri(wyoming)  # a malformed uri fails before the scene loads
@@ -56,7 +56,7 @@ def serve(wyoming: Uri, scene: Scene = None, seed: Seed = None, frames: Frames =
         try:
             thread = WyomingService(uri, commands, cfg.agent.brain).start(until)
             console.print(
-                f"Wyoming handle program 'pfea' on {escape(uri)}; in Home Assistant add the "
+                f"Wyoming handle program 'pfea' on {plain(uri)}; in Home Assistant add the "
                 "Wyoming Protocol integration with this host and port. Ctrl-C stops."
             )
             while thread.is_alive() and not until.wait(0.2):
@@ -67,4 +67,4 @@ def serve(wyoming: Uri, scene: Scene = None, seed: Seed = None, frames: Frames =
             for s, handler in previous.items():
                 signal.signal(s, handler)
             commands.close()
-    console.print(f"stopped: {len(commands.results)} commands")
+    console.print(f"stopped: {plain(len(commands.results))} commands")

@@ -4,13 +4,12 @@ in language/stacking.py."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 from pfea_cli.language import keeping, refusals, stacking
 from pfea_cli.language.clauses import dest_index
+from pfea_cli.language.context import Context, Mention, use
+from pfea_cli.language.destinations import destination, side_of_table
 from pfea_cli.language.frames import Action, Keep, LineUp, Pick, Place, Ref, Stack, Unclear
 from pfea_cli.language.lexicon import (
-    DOABLE_RELATIONS,
     TABLE_WORDS,
 )
 from pfea_cli.language.phrases import parse_ref
@@ -26,24 +25,6 @@ _PILED = frozenset({"on top of each other", "on top of one another", "one on top
                     "one on top of another", "on each other", "on top of the others",
                     "on top of the other ones"})  # fmt: skip
 """'put the blocks on top of each other': a stack, whatever the verb."""
-_RELATION_WORDS = {"under": "under", "above": "on top of", "against": "against",
-                   "away_from": "away from", "before": "before"}  # fmt: skip
-
-
-@dataclass
-class Mention:
-    ref: Ref
-    taken: bool = False
-
-
-@dataclass
-class Context:
-    verb_kind: str = ""
-    objects: Ref | None = None
-    dest: tuple[Ref, ...] = ()
-    relation: str = ""
-    last: Action | None = None
-    mentions: list[Mention] = field(default_factory=list)
 
 
 def is_stack_clause(toks: list[Token]) -> bool:
@@ -84,11 +65,6 @@ def _repeat_marker(toks: list[Token]) -> int | None:
         if t.text == "so" and nxt in ("does", "do"):
             return k
     return None
-
-
-def _use(toks: list[Token]) -> None:
-    for t in toks:
-        t.used = True
 
 
 def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
@@ -142,7 +118,7 @@ def _repeat(toks: list[Token], at: int, ctx: Context) -> list[Action]:
     """'then do the same with the banana', 'so does the wrench', 'same for the blue one'."""
     if ctx.last is None:
         raise Unclear("do the same as what? Say the whole instruction")
-    _use(toks[: at + 1] + [t for t in toks if t.text in ("does", "do", "with", "for", "to")])
+    use(toks[: at + 1] + [t for t in toks if t.text in ("does", "do", "with", "for", "to")])
     ref = parse_ref([t for t in toks[at + 1 :] if not t.used])
     if ref is None:
         raise Unclear("do the same with what?")
@@ -204,10 +180,10 @@ def _verbless(toks: list[Token], ctx: Context) -> list[Action]:
         return []
     if isinstance(ctx.last, Keep) and ctx.last.negated is not None:
         relation, where = ctx.last.negated  # 'don't put the banana on the plate, just the pear'
-        _use([t for t in toks if t.kind == "QUANT" and t.value == "only"])
+        use([t for t in toks if t.kind == "QUANT" and t.value == "only"])
         return _done(ctx, Place(ref, relation, (where,), text=" ".join(t.text for t in toks)))
     if ctx.last is not None and not isinstance(ctx.last, Keep):
-        _use([t for t in toks if t.text in _TOO])
+        use([t for t in toks if t.text in _TOO])
         return _done(ctx, _with_objects(ctx.last, ref))
     ctx.mentions.append(Mention(ref))
     return []
@@ -237,7 +213,7 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
     elif verb is not None and verb.text in ("take", "get", "grab"):
         ctx.verb_kind = "pick"
     if verb is not None and verb.text in _TIDY and _is_table(obj_toks):
-        _use(obj_toks)  # 'clear the table': everything on it
+        use(obj_toks)  # 'clear the table': everything on it
         objects = Ref(words="everything", generic=True, plural=True, location="table")
         if di is None:
             return Place(objects, "in", (), tidy=True, text=" ".join(t.text for t in toks))
@@ -250,7 +226,7 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
         return _no_dest(objects, verb, toks)
     rel = toks[di]
     rel.used = True
-    place = _destination(objects, rel, toks[di + 1 :], ctx)
+    place = destination(objects, rel, toks[di + 1 :], ctx)
     if _by_colour(toks) and isinstance(place, Place) and place.dest:
         from dataclasses import replace
 
@@ -262,7 +238,7 @@ def _by_colour(toks: list[Token]) -> bool:
     """'sort the blocks by colour into the bowls': a colour match, wherever it is said."""
     for a, b in zip(toks, toks[1:]):
         if a.text in ("by", "according to") and b.kind == "COLORWORD":
-            _use([a, b])
+            use([a, b])
             return True
     return False
 
@@ -285,7 +261,7 @@ def _alternative_dest(
     second = parse_ref(toks[di + 1 :], pronouns=False)
     if first is None or second is None:
         return obj_toks, None
-    _use([obj_toks[rel], obj_toks[-1], toks[di]])
+    use([obj_toks[rel], obj_toks[-1], toks[di]])
     return obj_toks[:rel], (first, second)
 
 
@@ -293,7 +269,7 @@ def _objects(obj_toks: list[Token], ctx: Context, verb: Token | None) -> Ref:
     ref = parse_ref(obj_toks)
     unknown = [t.text for t in obj_toks if t.kind == "WORD"]
     if ref is None and unknown:
-        _use(obj_toks)
+        use(obj_toks)
         said = " ".join(unknown)
         raise Unclear(f"I don't know what '{said}' is; I can see and move the objects on the "
                       "table (say 'what do you see' to hear them)", tuple(unknown))  # fmt: skip
@@ -327,118 +303,12 @@ def _no_dest(objects: Ref, verb: Token | None, toks: list[Token]) -> Action:
     fetch = verb is not None and verb.text in _FETCH
     if verb is not None and ("pick" in verb.value or fetch) and verb.text not in _TIDY:
         return Pick(objects, " ".join(t.text for t in toks))
-    side = _side_of_table(toks)
+    side = side_of_table(toks)
     if side:  # 'put the apple on the left': of what?
         raise Unclear(f"{side.capitalize()} of what? Say for example 'to the {side} of the plate'",
                       slot="")  # fmt: skip
     tidy = verb is None or verb.text in _TIDY or any(t.text in ("away", "tidy") for t in toks)
     return Place(objects, "in", (), tidy=tidy, text=" ".join(t.text for t in toks))
-
-
-def _side_of_table(toks: list[Token]) -> str:
-    """'on the left', 'on the right side', 'to the left' at the end of a clause with no
-    destination: a side of the table, which pfea cannot aim at without a reference."""
-    content = [t for t in toks if not t.function]
-    tail = content[-2:] if content and content[-1].text == "side" else content[-1:]
-    if tail and tail[0].kind == "POS" and tail[0].text in ("left", "right", "front", "back"):
-        for t in toks[toks.index(tail[0]) - 2 :]:
-            t.used = True
-        return tail[0].text
-    return ""
-
-
-def _destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Action:
-    """Where `objects` go: `rel` and the tokens after it."""
-    relation = rel.value
-    if ctx.verb_kind == "split" and relation in ("above", "on", "in"):
-        relation = "between"  # 'spread the fruits over the two plates'
-    text = " ".join(t.text for t in dest)
-    if relation not in DOABLE_RELATIONS and relation != "out_of":
-        _use(dest)
-        words = _RELATION_WORDS.get(relation, rel.text)
-        raise Unclear(f"I can't put things {words} something; {_can_do()}", (rel.text,))
-    per_dest, spread, dest = _distribution(dest, objects)
-    loc = next((t for t in dest if t.kind == "LOC"), None)
-    if loc is not None and loc.text in ("side", "edge", "corner", "middle", "center", "centre"):
-        pos = next((t.text for t in dest if t.kind == "POS"), "")
-        _use(dest)  # 'on the right side', 'in the middle': of the table, with nothing to aim at
-        where = f"{pos.capitalize()} of what?" if pos else f"The {loc.text} of what?"
-        raise Unclear(f"{where} Say for example 'next to the plate'", slot="")
-    if loc is not None and loc.text in TABLE_WORDS and ctx.verb_kind in ("tidy", "pick"):
-        _use(dest)  # 'organize the tools on the desk': where they are, not where they go
-        if ctx.verb_kind == "pick":
-            return Pick(objects.with_(location="table"), text)
-        return Place(objects.with_(location="table"), "in", (), tidy=True, text=text)
-    if loc is not None and parse_ref(keeping.copy_tokens(dest)) is None:
-        _use(dest)
-        return Place(objects, relation, (), location=loc.text, text=text)
-    apart = [t for t in dest if t.text in ("different", "separate", "two different")]
-    if apart:  # 'put the lemon and the strawberry on different plates'
-        _use(apart)
-        spread = True
-        per_dest = per_dest or 1
-    refs = _dest_refs(dest, relation, ctx)
-    moved = [r for r in refs if r.exclude]  # 'put every letter in the box except H'
-    if moved:
-        objects = objects.with_(
-            exclude=objects.exclude + tuple(x for r in moved for x in r.exclude)
-        )
-        refs = tuple(r.with_(exclude=()) for r in refs)
-    if relation == "between" and (len(refs) == 1 and refs[0].plural or objects.plural):
-        spread = True  # 'split the blocks between the plate and the box'
-    return Place(objects, relation, refs, per_dest=per_dest, spread=spread, text=text)
-
-
-def _can_do() -> str:
-    return "I can put them in, on, next to, left or right of, in front of or behind something"
-
-
-def _distribution(dest: list[Token], objects: Ref) -> tuple[int | None, bool, list[Token]]:
-    """'on each plate' / ', two each' / 'one in each bowl': how many per destination."""
-    per: int | None = None
-    each = False
-    out: list[Token] = []
-    for k, t in enumerate(dest):
-        if t.kind == "QUANT" and t.value == "each":
-            t.used = True
-            each = True
-            prev = dest[k - 1] if k else None
-            if prev is not None and prev.kind == "QUANT" and isinstance(prev.value, int):
-                per = prev.value
-                prev.used = True
-                if out and out[-1] is prev:
-                    out.pop()
-            elif objects.quantity in ("half", "some"):
-                per = None  # 'half the fruit on each plate': shared out evenly
-            else:
-                per = objects.count or 1
-            continue
-        out.append(t)
-    return per, each, out
-
-
-def _dest_refs(dest: list[Token], relation: str, ctx: Context) -> tuple[Ref, ...]:
-    if not [t for t in dest if not t.function] or all(
-        t.text in ("it", "there", "them") or t.function for t in dest
-    ):
-        _use(dest)
-        if not ctx.dest:
-            raise Unclear("put it where? Name the place, e.g. 'in the box'")
-        return ctx.dest
-    ref = parse_ref(dest, pronouns=False)
-    if ref is None:
-        raise Unclear(f"I don't see where '{' '.join(t.text for t in dest)}' is")
-    ref = stacking.read_match(dest, ref)
-    if relation == "between":
-        return ref.alternatives or _split_between(ref)
-    return (ref,)
-
-
-def _split_between(ref: Ref) -> tuple[Ref, ...]:
-    """'between the stapler and the box' -> the stapler, the box."""
-    if len(ref.names) >= 2 and not ref.categories:
-        return tuple(Ref(words=ref.words, names=(n,)) for n in ref.names)
-    return (ref,)
 
 
 def is_line(a: Action) -> bool:

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from pfea_cli.language import actions
 from pfea_cli.language.clauses import Piece, pieces, sentences
+from pfea_cli.language.context import Context
 from pfea_cli.language.frames import Action, Command, Keep, Place, Ref, Unclear
 from pfea_cli.language.lexicon import CORRECTION
 from pfea_cli.language.tokens import Token, tokenize
@@ -24,7 +25,7 @@ def parse(text: str) -> Command:
     toks = tokenize(text)
     if not any(not t.function for t in toks):
         raise Unclear("I didn't catch an instruction; say for example 'put the apple on the plate'")
-    ctx = actions.Context()
+    ctx = Context()
     out: list[Action] = []
     _discourse_openers(toks)
     for sentence in _corrections_joined(sentences(toks)):
@@ -130,7 +131,7 @@ def _in_exception(toks: list[Token]) -> bool:
     return last is not None and not any(t.kind in ("REL", "VERB") for t in toks[last + 1 :])
 
 
-def _finish(out: list[Action], ctx: actions.Context) -> list[Action]:
+def _finish(out: list[Action], ctx: Context) -> list[Action]:
     """Mentions ('the clip and the eraser, put them in the box') that no pronoun took are an
     error; everything else is already an action."""
     for m in ctx.mentions:

@@ -6,61 +6,14 @@ Every token a rule reads is marked used; the clause parser reports whatever cont
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
-
 from pfea_cli.knowledge.catalog import catalog
+from pfea_cli.language.descriptors import COUNTED, READERS, Acc
 from pfea_cli.language.frames import Ref
-from pfea_cli.language.lexicon import lexicon, plural_forms
+from pfea_cli.language.lexicon import lexicon
 from pfea_cli.language.tokens import Token
 
-MASS_NOUNS = frozenset({"fruit", "stationery", "stationary", "stuff", "food", "candy",
-                        "office supplies", "junk food", "toiletries", "alphabet"})  # fmt: skip
-"""Category words that mean all of them even in the singular ('put the fruit in the box')."""
-_PLURAL_GENERIC = frozenset({"things", "objects", "items", "stuff", "everything", "ones",
-                             "pieces", "all of it", "it all", "all of them", "them all",
-                             "the lot", "whole lot", "everything else", "all the rest",
-                             "anything", "whatever"})  # fmt: skip
 _SIDES_WORDS = frozenset({"sides", "side", "corners", "corner", "vertices", "edges"})
 _NOMINAL = frozenset({"NAME", "CAT", "GEN", "REST", "LETTER", "COLOR", "TAG", "SYM"})
-
-
-@dataclass
-class _Acc:
-    """What the rules have read so far."""
-
-    names: list[frozenset[str]] = field(default_factory=list)
-    name_words: list[str] = field(default_factory=list)
-    categories: list[str] = field(default_factory=list)
-    colors: list[str] = field(default_factory=list)
-    tags: list[str] = field(default_factory=list)
-    not_tags: list[str] = field(default_factory=list)
-    not_categories: list[str] = field(default_factory=list)
-    generic: bool = False
-    plural: bool = False
-    definite: bool = True
-    rest: bool = False
-    pronoun: bool = False
-    quantity: str = ""
-    count: int | None = None
-    ordinal: int | None = None
-    sides: int | None = None
-    symmetric: bool | None = None
-    superlative: tuple[str, str] | None = None
-    nearest: Ref | None = None
-    letter_before: str = ""
-    letter_after: str = ""
-    location: str = ""
-    alternatives: list[Ref] = field(default_factory=list)
-    exclude: list[Ref] = field(default_factory=list)
-    negate_next: bool = False
-    one: bool = False
-    """Said with 'a' / 'an'."""
-
-
-def letter_names() -> dict[str, str]:
-    """'A' -> 'letter_a' for every letter block in the catalog."""
-    return {e.letter: n for n, e in catalog().items() if e.letter}
 
 
 def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
@@ -71,7 +24,7 @@ def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
     if not toks:
         return None
     cut = next((k for k, t in enumerate(toks) if t.kind == "EXCEPT" and k > 0), None)
-    acc = _Acc()
+    acc = Acc()
     if cut is not None:
         for ex in _split_list(toks[cut + 1 :]):
             ref = parse_ref(ex, pronouns)
@@ -141,7 +94,7 @@ def _words(toks: list[Token]) -> str:
     return " ".join(t.text for t in toks if t.kind != "PUNCT").strip()
 
 
-def _names_anything(acc: _Acc) -> bool:
+def _names_anything(acc: Acc) -> bool:
     return bool(
         acc.names or acc.categories or acc.generic or acc.colors or acc.tags or acc.rest
         or acc.pronoun or acc.not_tags or acc.not_categories or acc.symmetric is not None
@@ -155,7 +108,7 @@ def _coordinated(toks: list[Token]) -> bool:
     return len(heads) > 1 and any(t.is_("CONJ", "and") or t.is_("PUNCT", ",") for t in toks)
 
 
-def _apposition(acc: _Acc) -> None:
+def _apposition(acc: Acc) -> None:
     """'the letters F and P', 'the blocks A and H': the category word names the kind of the
     objects named after it, not all of that kind."""
     if not acc.names or not acc.categories:
@@ -173,7 +126,7 @@ def _apposition(acc: _Acc) -> None:
         acc.plural = acc.plural or len(acc.names) > 1
 
 
-def _shared_head(acc: _Acc) -> None:
+def _shared_head(acc: Acc) -> None:
     """'the red and blue blocks', 'the red and the blue block': with other colours said, a
     'blue block' name is a colour and a kind, so the colours share the noun."""
     if not acc.colors or not acc.names:
@@ -194,7 +147,7 @@ def _shared_head(acc: _Acc) -> None:
     acc.name_words = [w for _, w in keep]
 
 
-def _ref(acc: _Acc, toks: list[Token]) -> Ref:
+def _ref(acc: Acc, toks: list[Token]) -> Ref:
     _shared_head(acc)
     _apposition(acc)
     return Ref(
@@ -225,7 +178,7 @@ def _ref(acc: _Acc, toks: list[Token]) -> Ref:
     )
 
 
-def _read(toks: list[Token], acc: _Acc, pronouns: bool) -> None:
+def _read(toks: list[Token], acc: Acc, pronouns: bool) -> None:
     k = 0
     while k < len(toks):
         k = _step(toks, k, acc, pronouns)
@@ -233,7 +186,7 @@ def _read(toks: list[Token], acc: _Acc, pronouns: bool) -> None:
     _alphabet_position(toks, acc)
 
 
-def _alphabet_position(toks: list[Token], acc: _Acc) -> None:
+def _alphabet_position(toks: list[Token], acc: Acc) -> None:
     """'the first letter of the alphabet', 'the last letter': first or last alphabetically."""
     said = next((t for t in toks if t.text in ("first", "last") and not t.used), None)
     ordinal = acc.ordinal if acc.ordinal in (1, -1) else None
@@ -249,7 +202,7 @@ def _alphabet_position(toks: list[Token], acc: _Acc) -> None:
             t.used = True
 
 
-def _step(toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int:
+def _step(toks: list[Token], k: int, acc: Acc, pronouns: bool) -> int:
     """Read the token at k (and what belongs to it); the index after it."""
     t = toks[k]
     nxt = toks[k + 1] if k + 1 < len(toks) else None
@@ -280,7 +233,7 @@ def _step(toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int:
     return _word(t, toks, k, acc, pronouns)
 
 
-def _mark(acc: _Acc, k: int, n: int, toks: list[Token], **set_: object) -> int:
+def _mark(acc: Acc, k: int, n: int, toks: list[Token], **set_: object) -> int:
     for t in toks[k : k + n]:
         t.used = True
     for key, value in set_.items():
@@ -288,7 +241,7 @@ def _mark(acc: _Acc, k: int, n: int, toks: list[Token], **set_: object) -> int:
     return k + n
 
 
-def _superlative_sides(toks: list[Token], k: int, acc: _Acc) -> int:
+def _superlative_sides(toks: list[Token], k: int, acc: Acc) -> int:
     """'with the most sides', 'the one with the fewest corners', 'most corners'."""
     t = toks[k]
     rest = toks[k + 1 : k + 4]
@@ -306,7 +259,7 @@ def _superlative_sides(toks: list[Token], k: int, acc: _Acc) -> int:
     return k + 1
 
 
-def _location(toks: list[Token], k: int, acc: _Acc) -> int:
+def _location(toks: list[Token], k: int, acc: Acc) -> int:
     """'on the table', 'from the desk' inside a description: where the objects lie."""
     j = k + 1
     while j < len(toks) and toks[j].kind == "DET":
@@ -324,17 +277,17 @@ def _location(toks: list[Token], k: int, acc: _Acc) -> int:
     return k + 1
 
 
-def _word(t: Token, toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int:
+def _word(t: Token, toks: list[Token], k: int, acc: Acc, pronouns: bool) -> int:
     negate = acc.negate_next
     if t.kind not in ("DET", "AUX", "GLUE"):
         acc.negate_next = False
     nxt = toks[k + 1] if k + 1 < len(toks) else None
-    if t.kind == "GEN" and t.text == "one" and nxt is not None and nxt.kind in _COUNTED:
+    if t.kind == "GEN" and t.text == "one" and nxt is not None and nxt.kind in COUNTED:
         t.used = True  # 'one block', 'one red one'
         acc.count = 1
-    elif t.kind in _READERS:
+    elif t.kind in READERS:
         t.used = True
-        _READERS[t.kind](t, acc, negate)
+        READERS[t.kind](t, acc, negate)
     elif t.text in ("it", "them", "they", "those", "these") and pronouns:
         if t.kind in ("FILLER", "AUX"):
             t.used = True
@@ -345,100 +298,7 @@ def _word(t: Token, toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int
     return k + 1
 
 
-_COUNTED = frozenset({"CAT", "NAME", "COLOR", "GEN", "SIZE", "SUP", "POS"})
-
-
-def _det(t: Token, acc: _Acc, negate: bool) -> None:
-    acc.definite = acc.definite and t.text not in ("a", "an")
-    if t.text in ("a", "an"):
-        acc.one = True  # 'a fruit': one of them, even of a word that is otherwise all
-
-
-def _name(t: Token, acc: _Acc, negate: bool) -> None:
-    acc.names.append(t.value)
-    acc.name_words.append(t.text)
-    acc.plural = acc.plural or t.text in plural_forms()
-
-
-def _letter_name(t: Token, acc: _Acc, negate: bool) -> None:
-    # A letter the catalog has no block for is kept, to be said to be missing.
-    acc.names.append(frozenset({letter_names().get(t.value, f"letter_{t.value.lower()}")}))
-
-
-def _category(t: Token, acc: _Acc, negate: bool) -> None:
-    (acc.not_categories if negate else acc.categories).append(t.value)
-    mass = t.text in MASS_NOUNS and not acc.one  # 'the fruit' is all of it; 'a fruit' is one
-    acc.plural = acc.plural or t.text.endswith("s") or mass
-
-
-def _generic(t: Token, acc: _Acc, negate: bool) -> None:
-    acc.generic = True
-    acc.plural = acc.plural or t.text in _PLURAL_GENERIC
-
-
-def _rest(t: Token, acc: _Acc, negate: bool) -> None:
-    acc.rest = True
-    acc.plural = True
-
-
-def _tag(t: Token, acc: _Acc, negate: bool) -> None:
-    (acc.not_tags if negate else acc.tags).append(t.value)
-
-
-def _symmetry(t: Token, acc: _Acc, negate: bool) -> None:
-    acc.symmetric = (not t.value) if negate else t.value
-
-
-def _set(field_name: str) -> Callable[[Token, _Acc, bool], None]:
-    def read(t: Token, acc: _Acc, negate: bool) -> None:
-        setattr(acc, field_name, t.value)
-
-    return read
-
-
-def _append(field_name: str) -> Callable[[Token, _Acc, bool], None]:
-    def read(t: Token, acc: _Acc, negate: bool) -> None:
-        getattr(acc, field_name).append(t.value)
-
-    return read
-
-
-_READERS: dict[str, Callable[[Token, _Acc, bool], None]] = {
-    "DET": _det,
-    "QUANT": lambda t, acc, negate: _quantity(t, acc),
-    "ORD": _set("ordinal"),
-    "NAME": _name,
-    "LETTER": _letter_name,
-    "CAT": _category,
-    "GEN": _generic,
-    "REST": _rest,
-    "COLOR": _append("colors"),
-    "TAG": _tag,
-    "SHAPE": _tag,
-    "SYM": _symmetry,
-    "SUP": _set("superlative"),
-    "SIZE": _set("superlative"),
-    "POS": _set("superlative"),
-}
-"""How each kind of word adds to a description."""
-
-
-def _quantity(t: Token, acc: _Acc) -> None:
-    t.used = True
-    v = t.value
-    if isinstance(v, int):
-        acc.count = v
-        acc.plural = v > 1
-    elif v in ("all", "each"):
-        acc.quantity = acc.quantity or v
-        acc.plural = True
-    elif v in ("some", "half", "any", "only"):
-        acc.quantity = acc.quantity or v
-    elif v == "none":
-        acc.quantity = "none"
-
-
-def _relative_glue(toks: list[Token], acc: _Acc) -> None:
+def _relative_glue(toks: list[Token], acc: Acc) -> None:
     """'the things you use in the bathroom': inside a description that reads a tag or a
     letter test, the relative clause's glue ('you use in the') is accounted for."""
     if not (acc.tags or acc.not_tags or acc.letter_before or acc.letter_after

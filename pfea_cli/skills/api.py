@@ -11,6 +11,9 @@ SKILL_API: dict[str, str] = {
     "table next to `reference`, 4-6 cm from it; `side` is where as the user sees the table: "
     '"left", "right", "front" (towards the user) or "behind"; "" takes the nearest free side. '
     "Fails, moving nothing, when there is no free spot; then returns home.",
+    "put_between": "vlamove.put_between(obj, first, second): pick up `obj` and put it down on "
+    "the table between `first` and `second`, next to both; fails, moving nothing, when there "
+    "is no free spot; then returns home.",
     "pick": "vlamove.pick(obj): grasp `obj` and lift it.",
     "place": "vlamove.place(target): put the held object in/on `target` and release it.",
     "home": "vlamove.home(): move the arm to its home pose, out of the camera's view.",
@@ -26,6 +29,8 @@ PARAMETER_KINDS: dict[str, str] = {
     "target": "phrase",
     "base": "phrase",
     "reference": "phrase",
+    "first": "phrase",
+    "second": "phrase",
     "side": "side",
     "text": "sentence",
 }

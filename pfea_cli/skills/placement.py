@@ -124,6 +124,38 @@ def _first_free(
     return None
 
 
+def spot_between(
+    held: ObjectView,
+    a: ObjectView,
+    b: ObjectView,
+    others: Sequence[ObjectView],
+    allowed: Callable[[ObjectView], bool] = lambda v: True,
+) -> Spot | None:
+    """A free spot for `held` between `a` and `b`: on the line between their centres (then a
+    little to either side of it), no more than NEAR_GAP_M from either outline."""
+    ax, ay = centre(a)
+    bx, by = centre(b)
+    dx, dy = bx - ax, by - ay
+    length = math.hypot(dx, dy)
+    if length < 1e-6:
+        return None
+    ux, uy = dx / length, dy / length
+    blockers = [o for o in others if o.name not in (held.name, a.name, b.name)]
+    for t in (0.5, 0.45, 0.55, 0.4, 0.6, 0.35, 0.65):
+        for shift in (0.0, 0.02, -0.02, 0.04, -0.04, 0.06, -0.06, 0.08, -0.08):
+            x, y = ax + dx * t - uy * shift, ay + dy * t + ux * shift
+            there = moved_to(held, x, y, held.aabb_min[2])
+            gaps = (footprint_gap(there, a), footprint_gap(there, b))
+            if min(gaps) < MIN_GAP_M - 0.015 or max(gaps) > NEAR_GAP_M:
+                continue
+            fp = footprint(there)
+            if any(polygon_gap(fp, footprint(o)) < CLEAR_M for o in blockers):
+                continue
+            if allowed(there):
+                return Spot(x, y, "")
+    return None
+
+
 def where_it_rests(
     obj: ObjectView | None, ref: ObjectView, side: str, view: View, state: Sequence[ObjectView]
 ) -> tuple[bool, str]:

@@ -18,27 +18,21 @@ from dataclasses import dataclass
 import numpy as np
 
 from pfea_cli.knowledge.geometry import (
-    DEFAULT_VIEW,
-    SIDES,
-    TABLE_Z,
-    View,
     footprint,
     inside,
-    view_from_cam_to_world,
 )
 from pfea_cli.messages import ObjectView, Observation, SkillResult
 from pfea_cli.perception.detect import Detector
 from pfea_cli.perception.grounding import GroundingError, ground
 from pfea_cli.robots.arm import Arm, ArmError, Pose
-from pfea_cli.skills.placement import PHRASES, came_to_rest, spot_beside, where_it_rests
+from pfea_cli.skills.beside import RELEASE_GAP_M, BesideSkills
+from pfea_cli.skills.placement import (
+    came_to_rest,
+)
 
 log = logging.getLogger(__name__)
 
-RELEASE_GAP_M = 0.012
-"""The held object's bottom is this far above the surface when the fingers open."""
 WALL_MARGIN_M = 0.015
-VIEW_MARGIN_PX = 8
-"""A put-down object must lie this far inside the image to be checked afterwards."""
 STUCK = "something is stuck in the gripper; please take it off"
 
 
@@ -54,7 +48,7 @@ def grasp_yaw(view: ObjectView) -> float:
     return view.yaw + math.pi / 2
 
 
-class Skills:
+class Skills(BesideSkills):
     def __init__(
         self,
         arm: Arm,
@@ -89,71 +83,6 @@ class Skills:
             return self._record(SkillResult("stack_on", (obj, base), False, picked.message))
         placed = self._place(base, stack=True, skill="stack_on")
         return self._record(SkillResult("stack_on", (obj, base), placed.ok, placed.message))
-
-    def put_near(self, obj: str, reference: str, side: str = "") -> SkillResult:
-        """Put `obj` down on the table next to `reference`, on `side` as the user sees it."""
-        args = (obj, reference, side)
-        side = str(side).strip().lower()
-        if side not in ("", *SIDES):
-            return self._fail("put_near", args, f"side must be left, right, front, behind or "
-                              f"'' (any), not '{side}'")  # fmt: skip
-        self._expect(obj, reference)
-        obs = self._look()
-        try:
-            view = ground(obj, obs)
-            ref = ground(reference, obs, exclude=(view.name,))
-        except GroundingError as exc:
-            return self._fail("put_near", args, str(exc))
-        user = self.user_view()
-        spot = spot_beside(view, ref, obs.objects, side, user, self._placeable)
-        if spot is None:
-            return self._fail("put_near", args, f"there is no free spot {PHRASES[side]} the "
-                              f"{ref.label} that I can reach and see")  # fmt: skip
-        picked = self._pick(obj)
-        if not picked.ok or self.held is None:
-            return self._record(SkillResult("put_near", args, False, picked.message))
-        held = self.held
-        release_z = TABLE_Z + held.grasp_height_m + RELEASE_GAP_M
-        try:
-            why = self._set_down(spot.x, spot.y, release_z, max(release_z, ref.top_z),
-                                 self.arm.tool_pose().yaw)  # fmt: skip
-        except ArmError as exc:
-            self._drop_and_home()
-            why = f"could not put the {held.view.label} {PHRASES[side]} the {ref.label}: {exc}"
-        if why:
-            return self._fail("put_near", args, why)
-        after = self._look()  # where did it come to rest? (a sphere rolls)
-        now = after.find(held.view.name)
-        ok, message = where_it_rests(now, after.find(ref.name) or ref, side, user, after.objects)
-        return self._record(SkillResult("put_near", args, ok, message))
-
-    def user_view(self) -> View:
-        """Left/right/front/behind as the user sees the table: from the detector's camera."""
-        camera = getattr(self.detector, "camera", None)
-        if camera is None:
-            return DEFAULT_VIEW
-        try:
-            return view_from_cam_to_world(np.asarray(camera.cam_to_world).tolist())
-        except ValueError:
-            return DEFAULT_VIEW
-
-    def _placeable(self, there: ObjectView) -> bool:
-        """Inside the arm's workspace and wholly in the camera's view (to check it afterwards)."""
-        limits = getattr(self.arm, "limits", None)
-        if limits is not None:
-            lo, hi = limits.settings.workspace_min, limits.settings.workspace_max
-            x, y = there.position[0], there.position[1]
-            if not (lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1]):
-                return False
-        camera = getattr(self.detector, "camera", None)
-        if camera is None:
-            return True
-        z0, z1 = there.aabb_min[2], there.aabb_max[2]
-        pts = np.array([(px, py, z) for px, py in footprint(there) for z in (z0, z1)])
-        u, v, depth = camera.project(pts).T
-        i, m = camera.intrinsics, VIEW_MARGIN_PX
-        seen = (u >= m) & (u <= i.width - m) & (v >= m) & (v <= i.height - m) & (depth > 0)
-        return bool(seen.all())
 
     def pick(self, obj: str) -> SkillResult:
         self._expect(obj)

@@ -12,7 +12,7 @@ from pfea_cli.knowledge.geometry import DEFAULT_VIEW, footprint_gap
 from pfea_cli.messages import ObjectView
 from pfea_cli.rigs.sim_rig import make_rig
 from pfea_cli.skills import sandbox
-from pfea_cli.skills.placement import moved_to, spot_beside, where_it_rests
+from pfea_cli.skills.placement import moved_to, spot_beside, spot_between, where_it_rests
 
 
 def box(name, x, y, size=0.04) -> ObjectView:
@@ -61,6 +61,22 @@ def test_outside_the_allowed_area_there_is_no_spot() -> None:
     assert spot_beside(APPLE, CUP, [CUP], "right", DEFAULT_VIEW, in_workspace) is not None
     with pytest.raises(ValueError, match="side must be one of"):
         spot_beside(APPLE, CUP, [CUP], "above", DEFAULT_VIEW)
+
+
+def test_the_spot_between_is_near_both_and_clear_of_others() -> None:
+    plate = box("plate", 0.5, 0.2)
+    spot = spot_between(APPLE, CUP, plate, [APPLE, CUP, plate])
+    assert spot is not None
+    there = moved_to(APPLE, spot.x, spot.y, 0.0)
+    for ref in ("cup", "plate"):
+        assert goals.holds([CUP, plate, there], [{"pred": "near", "objects": "apple",
+                                                  "reference": ref}])  # fmt: skip
+    assert 0.0 < spot.y < 0.2
+    blocker = box("pear", 0.5, 0.1)  # right on the line: the spot moves off it or there is none
+    moved = spot_between(APPLE, CUP, plate, [APPLE, CUP, plate, blocker])
+    assert moved is None or footprint_gap(moved_to(APPLE, moved.x, moved.y, 0.0), blocker) > 0.0
+    far = box("plate", 0.5, 0.6)  # 56 cm apart: nothing is near both
+    assert spot_between(APPLE, CUP, far, [APPLE, CUP, far]) is None
 
 
 def test_where_it_rests_says_what_happened() -> None:
@@ -115,6 +131,23 @@ def test_put_the_apple_beside_the_cup_in_scene_4(side, seed) -> None:
         {"pred": "near", "objects": "apple", "reference": "cup"},
         {"pred": "unmoved", "objects": ["banana", "orange", "pear", "cup", "plate"]},
     ]
+    assert goals.check(truth, goal, initial=initial) == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1, 3])
+def test_put_the_apple_between_the_cup_and_the_plate_in_scene_4(seed) -> None:
+    with make_rig(Config(), 4, seed) as rig:
+        initial = rig.world.true_views()
+        result = rig.skills.put_between("apple", "cup", "plate")
+        rig.world.settle()
+        truth = rig.world.true_views()
+    goal = [
+        {"pred": "near", "objects": "apple", "reference": "cup"},
+        {"pred": "near", "objects": "apple", "reference": "plate"},
+        {"pred": "unmoved", "objects": ["banana", "orange", "pear", "cup", "plate"]},
+    ]
+    assert result.ok, result.message  # seed 0: cup and plate 9 cm apart, the apple 6 cm wide
     assert goals.check(truth, goal, initial=initial) == []
 
 

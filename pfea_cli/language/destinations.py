@@ -1,0 +1,141 @@
+"""Where objects go: the relation word and the words after it ('in the box', 'on each plate',
+'between the stapler and the box', 'on the left' of nothing at all), read into a Place."""
+
+from __future__ import annotations
+
+from pfea_cli.language import keeping, stacking
+from pfea_cli.language.context import Context, use
+from pfea_cli.language.frames import Action, Pick, Place, Ref, Unclear
+from pfea_cli.language.lexicon import DOABLE_RELATIONS, TABLE_WORDS
+from pfea_cli.language.phrases import parse_ref
+from pfea_cli.language.tokens import Token
+
+_RELATION_WORDS = {"under": "under", "above": "on top of", "against": "against",
+                   "away_from": "away from", "before": "before"}  # fmt: skip
+
+
+def side_of_table(toks: list[Token]) -> str:
+    """'on the left', 'on the right side', 'to the left' at the end of a clause with no
+    destination: a side of the table, which pfea cannot aim at without a reference."""
+    content = [t for t in toks if not t.function]
+    tail = content[-2:] if content and content[-1].text == "side" else content[-1:]
+    if tail and tail[0].kind == "POS" and tail[0].text in ("left", "right", "front", "back"):
+        for t in toks[toks.index(tail[0]) - 2 :]:
+            t.used = True
+        return tail[0].text
+    return ""
+
+
+def destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Action:
+    """Where `objects` go: `rel` and the tokens after it."""
+    relation = rel.value
+    if ctx.verb_kind == "split" and relation in ("above", "on", "in"):
+        relation = "between"  # 'spread the fruits over the two plates'
+    text = " ".join(t.text for t in dest)
+    if relation not in DOABLE_RELATIONS and relation != "out_of":
+        use(dest)
+        words = _RELATION_WORDS.get(relation, rel.text)
+        raise Unclear(f"I can't put things {words} something; {_can_do()}", (rel.text,))
+    per_dest, spread, dest = _distribution(dest, objects)
+    loc = next((t for t in dest if t.kind == "LOC"), None)
+    if loc is not None and loc.text in ("side", "edge", "corner", "middle", "center", "centre"):
+        pos = next((t.text for t in dest if t.kind == "POS"), "")
+        use(dest)  # 'on the right side', 'in the middle': of the table, with nothing to aim at
+        where = f"{pos.capitalize()} of what?" if pos else f"The {loc.text} of what?"
+        raise Unclear(f"{where} Say for example 'next to the plate'", slot="")
+    if loc is not None and loc.text in TABLE_WORDS and ctx.verb_kind in ("tidy", "pick"):
+        use(dest)  # 'organize the tools on the desk': where they are, not where they go
+        if ctx.verb_kind == "pick":
+            return Pick(objects.with_(location="table"), text)
+        return Place(objects.with_(location="table"), "in", (), tidy=True, text=text)
+    if loc is not None and parse_ref(keeping.copy_tokens(dest)) is None:
+        use(dest)
+        return Place(objects, relation, (), location=loc.text, text=text)
+    apart = [t for t in dest if t.text in ("different", "separate", "two different")]
+    if apart:  # 'put the lemon and the strawberry on different plates'
+        use(apart)
+        spread = True
+        per_dest = per_dest or 1
+    refs = _dest_refs(dest, relation, ctx)
+    moved = [r for r in refs if r.exclude]  # 'put every letter in the box except H'
+    if moved:
+        objects = objects.with_(
+            exclude=objects.exclude + tuple(x for r in moved for x in r.exclude)
+        )
+        refs = tuple(r.with_(exclude=()) for r in refs)
+    if relation == "between" and (len(refs) == 1 and refs[0].plural or objects.plural):
+        spread = True  # 'split the blocks between the plate and the box'
+    return Place(objects, relation, refs, per_dest=per_dest, spread=spread, text=text)
+
+
+def _can_do() -> str:
+    return "I can put them in, on, next to, left or right of, in front of or behind something"
+
+
+def _distribution(dest: list[Token], objects: Ref) -> tuple[int | None, bool, list[Token]]:
+    """'on each plate' / ', two each' / 'one in each bowl': how many per destination."""
+    per: int | None = None
+    each = False
+    out: list[Token] = []
+    for k, t in enumerate(dest):
+        if t.kind == "QUANT" and t.value == "each":
+            t.used = True
+            each = True
+            prev = dest[k - 1] if k else None
+            if prev is not None and prev.kind == "QUANT" and isinstance(prev.value, int):
+                per = prev.value
+                prev.used = True
+                if out and out[-1] is prev:
+                    out.pop()
+            elif objects.quantity in ("half", "some"):
+                per = None  # 'half the fruit on each plate': shared out evenly
+            else:
+                per = objects.count or 1
+            continue
+        out.append(t)
+    return per, each, out
+
+
+def _dest_refs(dest: list[Token], relation: str, ctx: Context) -> tuple[Ref, ...]:
+    if not [t for t in dest if not t.function] or all(
+        t.text in ("it", "there", "them") or t.function for t in dest
+    ):
+        use(dest)
+        if not ctx.dest:
+            raise Unclear("put it where? Name the place, e.g. 'in the box'")
+        return ctx.dest
+    if relation == "between":
+        two = _between_pair(dest)
+        if two:
+            return two
+    ref = parse_ref(dest, pronouns=False)
+    if ref is None:
+        raise Unclear(f"I don't see where '{' '.join(t.text for t in dest)}' is")
+    ref = stacking.read_match(dest, ref)
+    if relation == "between":
+        return ref.alternatives or _split_between(ref)
+    return (ref,)
+
+
+def _between_pair(dest: list[Token]) -> tuple[Ref, ...]:
+    """'between the stapler and the box', 'between the red plate and the bowl': the two
+    descriptions either side of the 'and', each read on its own."""
+    cuts = [k for k, t in enumerate(dest) if t.is_("CONJ", "and")]
+    if len(cuts) != 1:
+        return ()
+    k = cuts[0]
+    first = parse_ref(keeping.copy_tokens(dest[:k]), pronouns=False)
+    second = parse_ref(keeping.copy_tokens(dest[k + 1 :]), pronouns=False)
+    if first is None or second is None or first.plural or second.plural:
+        return ()
+    first, second = parse_ref(dest[:k], pronouns=False), parse_ref(dest[k + 1 :], pronouns=False)
+    assert first is not None and second is not None
+    dest[k].used = True
+    return (first, second)
+
+
+def _split_between(ref: Ref) -> tuple[Ref, ...]:
+    """'between the stapler and the box' -> the stapler, the box."""
+    if len(ref.names) >= 2 and not ref.categories:
+        return tuple(Ref(words=ref.words, names=(n,)) for n in ref.names)
+    return (ref,)
