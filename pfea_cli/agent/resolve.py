@@ -11,7 +11,7 @@ import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from pfea_cli.knowledge import geometry
+from pfea_cli.knowledge import geometry, readings
 from pfea_cli.knowledge.catalog import catalog
 from pfea_cli.language.frames import Ref
 from pfea_cli.language.lexicon import CATEGORY_NOUNS
@@ -94,8 +94,17 @@ def resolve(ref: Ref, scene: Scene, pool: list[ObjectView] | None = None) -> lis
     chosen = [o for o in chosen if o.name not in scene.kept or o.name in named]
     chosen = _exclude(ref, scene, chosen)
     if not chosen:
-        raise Refusal(_missing(ref))
+        raise Refusal(_missing(ref) + _unnamed(scene))
     return _pick(ref, scene, chosen)
+
+
+def _unnamed(scene: Scene) -> str:
+    """'; I see the yellow object but can't tell what it is': what recognition could not name."""
+    views = [o for o in scene.movable if "readings" in o.attributes and not o.attributes.get(
+        "recognised")]  # fmt: skip
+    if not views:
+        return ""
+    return f"; I see {the(views)} but can't tell what {'it is' if len(views) == 1 else 'they are'}"
 
 
 def _base(ref: Ref, scene: Scene, pool: list[ObjectView]) -> list[ObjectView]:
@@ -124,6 +133,9 @@ def _named(
     seen = [o for o in pool if o.name in group]
     if seen:
         return seen
+    unsure = [o for o in pool if readings.answers_to(o, group)]  # knowledge/readings.py
+    if unsure:
+        return unsure
     described = _as_description(words, pool)
     if described:
         return described
@@ -132,7 +144,7 @@ def _named(
         raise Refusal(f"I can't move the {anywhere[0].label}")
     name = sorted(group)[0]
     label = label_of(name)
-    raise Refusal(f"I don't see {article(label)} {label}")
+    raise Refusal(f"I don't see {article(label)} {label}{_unnamed(scene)}")
 
 
 def _as_description(words: str, pool: list[ObjectView]) -> list[ObjectView]:
@@ -172,7 +184,21 @@ def _filters(ref: Ref, chosen: list[ObjectView]) -> list[ObjectView]:
         tests.append(lambda o: bool(_letter(o)) and _letter(o) < ref.letter_before)
     if ref.letter_after:
         tests.append(lambda o: bool(_letter(o)) and _letter(o) > ref.letter_after)
-    return [o for o in chosen if all(test(o) for test in tests)]
+    if not tests:
+        return chosen
+    sure = [o for o in chosen if not readings.maybe(o) and all(test(o) for test in tests)]
+    unsure = [o for o in chosen if readings.maybe(o)]
+    split = {o.name: readings.split_by_test(o, lambda v: all(t(v) for t in tests)) for o in unsure}
+    single = ref.definite and not ref.plural and ref.quantity not in ("all", "each", "only")
+    torn = [o for o in unsure if all(split[o.name])]
+    if single and sure:
+        return sure  # 'the citrus one': the lemon, not the thing that may be one
+    if single and len(torn) == 1 and not any(o not in torn and split[o.name][0] for o in unsure):
+        # The words hold under one close reading and not the other: ask which it is.
+        yes = tuple(readings.label_of_reading(n) for n in split[torn[0].name][0])
+        raise Refusal(readings.question(torn[0]), yes, ref.words)
+    # Otherwise an unsure view counts when the words hold under its best reading.
+    return sure + [o for o in unsure if readings.maybe(o)[0] in split[o.name][0]]
 
 
 def _tags(o: ObjectView) -> tuple[str, ...]:

@@ -18,7 +18,8 @@ from pfea_cli.messages import ObjectView
 log = logging.getLogger(__name__)
 
 CORRECT_M = 0.03
-"""A grounded view this close (xy) to the queried object's true centre is the right object."""
+"""A grounded view this close (xy) to the queried object's true centre, or centred inside its
+true box (a screwdriver's handle is 4 cm from its body origin), is the right object."""
 
 
 @dataclass
@@ -62,6 +63,11 @@ class BenchResult:
     categories: dict[str, CategoryScore] = field(default_factory=dict)
     failures: list[str] = field(default_factory=list)
     """'scene 3 seed 0: red block -> ...' for every wrong or missing answer."""
+    confusions: dict[tuple[str, str], int] = field(default_factory=dict)
+    """(true label, perceived label) -> count, for every object the view at its place calls
+    something else ('(missed)' when no view is there)."""
+    category_confusions: dict[tuple[str, str], int] = field(default_factory=dict)
+    """(true category, perceived category) -> count, likewise."""
 
     @property
     def total(self) -> CategoryScore:
@@ -96,7 +102,39 @@ class BenchResult:
             "recall": total["recall"],
             "mean_error_m": total["mean_error_m"],
             "failures": self.failures,
+            "confusions": _pairs(self.confusions),
+            "category_confusions": _pairs(self.category_confusions),
         }
+
+
+def _at(view: ObjectView, truth: ObjectView) -> bool:
+    """The view stands where the true object does."""
+    x, y = view.position[:2]
+    if math.dist((x, y), _truth_point(truth)[:2]) < CORRECT_M:
+        return True
+    lo, hi = truth.aabb_min, truth.aabb_max
+    return lo[0] <= x <= hi[0] and lo[1] <= y <= hi[1]
+
+
+def _pairs(counts: dict[tuple[str, str], int]) -> list[dict[str, Any]]:
+    ranked = sorted(counts.items(), key=lambda kv: (-kv[1], kv[0]))
+    return [{"true": t, "seen": p, "count": n} for (t, p), n in ranked]
+
+
+def _confuse(result: BenchResult, truth: ObjectView, views: tuple[ObjectView, ...]) -> None:
+    """Count what the view standing where `truth` stands calls it, when that is wrong."""
+    want = _truth_point(truth)
+    near = min(views, key=lambda v: math.dist(v.position[:2], want[:2]), default=None)
+    if near is None or not _at(near, truth):
+        seen, category = "(missed)", "(missed)"
+    else:
+        seen, category = near.label, near.category
+    if seen != truth.label:
+        key = (truth.label, seen)
+        result.confusions[key] = result.confusions.get(key, 0) + 1
+    if category != truth.category:
+        key = (truth.category, category)
+        result.category_confusions[key] = result.category_confusions.get(key, 0) + 1
 
 
 def _truth_point(view: ObjectView) -> tuple[float, float, float]:
@@ -122,6 +160,7 @@ def bench(cfg: Config, scenes: list[int], seeds: int) -> BenchResult:
                 result.render_seconds += rig.world.render_s - render0
                 result.frames += 1
                 for truth in rig.world.true_views():
+                    _confuse(result, truth, obs.objects)
                     score = result.categories.setdefault(truth.category, CategoryScore())
                     score.queries += 1
                     where = f"scene {sid} seed {seed}: '{truth.label}'"
@@ -132,7 +171,7 @@ def bench(cfg: Config, scenes: list[int], seeds: int) -> BenchResult:
                         continue
                     score.answered += 1
                     want = _truth_point(truth)
-                    if math.dist(got.position[:2], want[:2]) < CORRECT_M:
+                    if _at(got, truth):
                         score.correct += 1
                         score.errors_m.append(math.dist(got.position, want))
                     else:

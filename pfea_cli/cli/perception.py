@@ -75,11 +75,17 @@ def perception_bench(
         _render(result, ids, seeds, show_failures)
 
 
+def _seen_as(result: BenchResult, category: str) -> str:
+    """'tool 2, (missed) 1': what objects of `category` were seen as instead."""
+    wrong = [(p, n) for (t, p), n in result.category_confusions.items() if t == category]
+    return ", ".join(f"{p} {n}" for p, n in sorted(wrong, key=lambda kv: -kv[1])) or "-"
+
+
 def _render(result: BenchResult, ids: list[int], seeds: int, show_failures: bool) -> None:
     scene_ids = ",".join(map(str, ids))
     table = Table(title=f"perception-bench: {result.engine}, scenes {scene_ids}, {seeds} seed(s)")
-    for col in ("category", "queries", "precision", "recall", "3D error mm"):
-        table.add_column(col, justify="left" if col == "category" else "right")
+    for col in ("category", "queries", "precision", "recall", "3D error mm", "seen as"):
+        table.add_column(col, justify="right" if col in ("queries", "precision") else "left")
     rows = sorted(result.categories.items())
     for name, c in [*rows, ("all", result.total)]:
         table.add_row(
@@ -88,9 +94,14 @@ def _render(result: BenchResult, ids: list[int], seeds: int, show_failures: bool
             f"{c.precision:.2f}",
             f"{c.recall:.2f}",
             _mm(c.mean_error_m),
+            escape(_seen_as(result, name)),
             end_section=name == rows[-1][0] if rows else False,
         )
     console.print(table)
+    if result.confusions:
+        top = sorted(result.confusions.items(), key=lambda kv: (-kv[1], kv[0]))[:10]
+        listed = ", ".join(f"{t} as {p} x{n}" for (t, p), n in top)
+        console.print(f"confusions: {escape(listed)}")
     console.print(
         f"{result.frames} frames, {result.seconds_per_frame * 1000:.0f} ms per frame in observe() "
         f"(of which render {result.render_seconds_per_frame * 1000:.0f} ms)"

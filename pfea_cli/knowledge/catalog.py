@@ -76,6 +76,9 @@ class Entry:
     """What it is for / like ('edible', 'bathroom', 'curve'): the words of [tags]."""
     supports: bool = False
     """Something can be set on top of it (blocks, a bar of soap); not a bag, not a fruit."""
+    tolerance: float = 0.0
+    """Relative spread of real examples' sizes for recognition (0: its category's, from
+    [recognition] tolerance)."""
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -131,6 +134,7 @@ _KNOWN = {
     "length",
     "parts",
     "wall",
+    "tolerance",
 }
 
 
@@ -171,6 +175,7 @@ def _entry(name: str, raw: dict[str, Any], colors: dict[str, list[float]]) -> En
         aliases=tuple(raw.get("aliases", ())),
         tags=tuple(raw.get("tags", ())),
         supports=bool(raw.get("supports", False)),
+        tolerance=float(raw.get("tolerance", 0.0)),
     )
 
 
@@ -197,6 +202,12 @@ def load_catalog(path: Path = CATALOG_PATH) -> dict[str, Entry]:
 @lru_cache(maxsize=1)
 def catalog() -> dict[str, Entry]:
     return load_catalog()
+
+
+@lru_cache(maxsize=1)
+def recognition_table(path: Path = CATALOG_PATH) -> dict[str, Any]:
+    """The [recognition] table: how much sizes vary per category (see knowledge/appearance)."""
+    return dict(_read(path).get("recognition", {}))
 
 
 @lru_cache(maxsize=1)

@@ -14,24 +14,24 @@ import cv2
 import numpy as np
 
 from pfea_cli.messages import ObjectView
+from pfea_cli.perception.measure import (
+    TOP_BAND_M,
+    Shape,
+    count_corners,
+    outline,
+    rect_yaw,
+    top_shape,
+)
 from pfea_cli.perception.segments import Plane, Segment
 
-TOP_BAND_M = 0.006
-"""Points within this of a segment's highest point form its top face."""
-RASTER_M = 0.001
-"""Cell size of the top-view raster the top face's outline is traced on."""
 CONTAINER_MIN_M = 0.09
 """A footprint this long or longer may be a container (bowl, plate, box)."""
+CONTAINER_SHORT_M = 0.07
+"""...and its short side at least this (a wrench lying flat is no plate)."""
 PLATE_MAX_M = 0.025
 """A large segment no taller than this is a plate."""
 WALL_M = 0.008
 """Containers' walls: the usable footprint is the outline shrunk by this."""
-POLY_AREA_KEEP = 0.8
-"""A polygon fit must keep this fraction of the top face's area (else it cut a corner off)."""
-POLY_EPS = np.linspace(0.01, 0.08, 15)
-"""approxPolyDP tolerances tried, as fractions of the outline's perimeter."""
-POLY_STABLE = 5
-"""A corner count must hold over this many of those tolerances (a circle's never does)."""
 SHAPE_WORDS = {3: "triangle", 4: "square", 5: "pentagon", 6: "hexagon", 7: "heptagon", 8: "octagon"}
 
 # Hue (OpenCV 0..180) bands of the catalog's colours as the renderer and a camera see them.
@@ -81,78 +81,12 @@ def color_name(rgb_pixels: np.ndarray) -> str:
 
 
 @dataclass(frozen=True)
-class Shape:
-    corners: int
-    """Corners of the top face's outline; 0 when it is round or not flat."""
-    flat_top: bool
-    centre: tuple[float, float]
+class Pose:
+    """Where a segment is, read either as a container (its outline's rectangle) or as an
+    object (its top face)."""
+
+    position: tuple[float, float, float]
     yaw: float
-    extent: tuple[float, float]
-    """Long and short side of the top face's minimum-area rectangle, metres."""
-
-
-def _raster(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    lo = xy.min(axis=0) - 5 * RASTER_M
-    cells = np.floor((xy - lo) / RASTER_M).astype(int)
-    w, h = cells.max(axis=0) + 6
-    img = np.zeros((h, w), np.uint8)
-    img[cells[:, 1], cells[:, 0]] = 255
-    # Points are ~2 mm apart at 1 m: close the gaps between them.
-    img = cv2.morphologyEx(img, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
-    return img, lo
-
-
-def _outline(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Largest outer contour of the top-view raster of `xy`, in metres, and its hull."""
-    img, lo = _raster(xy)
-    contours, _ = cv2.findContours(img, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    c = max(contours, key=cv2.contourArea).reshape(-1, 2).astype(np.float64)
-    c = (c + 0.5) * RASTER_M + lo
-    return c, cv2.convexHull(c.astype(np.float32)).reshape(-1, 2).astype(np.float64)
-
-
-def count_corners(hull: np.ndarray) -> int:
-    """Corners of a convex outline: the polygon count that stays stable over a range of
-    approxPolyDP tolerances (0: none is stable, it is round)."""
-    h = hull.astype(np.float32)
-    area = cv2.contourArea(h)
-    if area <= 0:
-        return 0
-    perimeter = cv2.arcLength(h, True)
-    counts = []
-    for frac in POLY_EPS:
-        poly = cv2.approxPolyDP(h, float(frac * perimeter), True)
-        if len(poly) >= 3 and cv2.contourArea(poly) / area >= POLY_AREA_KEEP:
-            counts.append(len(poly))
-    if not counts:
-        return 0
-    values, freq = np.unique(counts, return_counts=True)
-    best = int(values[int(np.argmax(freq))])
-    return best if 3 <= best <= 8 and freq.max() >= POLY_STABLE else 0
-
-
-def _rect_yaw(hull: np.ndarray) -> tuple[float, tuple[float, float]]:
-    box = cv2.boxPoints(cv2.minAreaRect(hull.astype(np.float32)))
-    e1, e2 = box[1] - box[0], box[2] - box[1]
-    major, minor = (e1, e2) if np.linalg.norm(e1) >= np.linalg.norm(e2) else (e2, e1)
-    return math.atan2(float(major[1]), float(major[0])), (
-        float(np.linalg.norm(major)),
-        float(np.linalg.norm(minor)),
-    )
-
-
-def top_shape(xy_top: np.ndarray, xy_all: np.ndarray) -> Shape:
-    _, hull = _outline(xy_top)
-    _, hull_all = _outline(xy_all)
-    top_area = cv2.contourArea(hull.astype(np.float32))
-    all_area = max(cv2.contourArea(hull_all.astype(np.float32)), 1e-9)
-    flat = top_area / all_area > 0.6
-    yaw, extent = _rect_yaw(hull)
-    m = cv2.moments(hull.astype(np.float32))
-    centre = (m["m10"] / m["m00"], m["m01"] / m["m00"]) if m["m00"] > 0 else tuple(xy_top.mean(0))
-    return Shape(
-        count_corners(hull) if flat else 0, flat, (float(centre[0]), float(centre[1])), yaw, extent
-    )
 
 
 @dataclass
@@ -166,6 +100,13 @@ class Description:
     aabb_max: tuple[float, float, float]
     yaw: float
     attributes: dict[str, Any] = field(default_factory=dict)
+    shape: Shape | None = None
+    """The top face's shape (for measure.measure)."""
+    as_container: Pose | None = None
+    """Its pose read as a container (recognition may call it one)."""
+    as_object: Pose | None = None
+    footprint: list[tuple[float, float]] = field(default_factory=list)
+    """The usable inside of its outline, were it a container."""
 
     def view(self, name: str) -> ObjectView:
         return ObjectView(
@@ -186,31 +127,33 @@ def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description
     top_sel = seg.heights > top_h - TOP_BAND_M
     colour_px = rgb[seg.vs, seg.us]
     xy_all = seg.pts[:, :2]
-    _, hull_all = _outline(xy_all)
-    yaw_all, (long_m, short_m) = _rect_yaw(hull_all)
+    _, hull_all = outline(xy_all)
+    yaw_all, (long_m, short_m) = rect_yaw(hull_all)
     lo_xy, hi_xy = xy_all.min(axis=0), xy_all.max(axis=0)
+    bottom_z = plane.z_at(*xy_all.mean(axis=0)) + seg.floor_m
+    top = float(np.percentile(seg.pts[:, 2], 99))
+    z = (bottom_z + top) / 2
+    rect = cv2.minAreaRect(hull_all.astype(np.float32))
+    rect_c = (float(rect[0][0]), float(rect[0][1]))
+    shape = top_shape(xy_all[top_sel], xy_all)
+    as_container = Pose((*rect_c, z), yaw_all)
+    obj_yaw = shape.yaw if shape.corners else _pca_yaw(xy_all[top_sel])
+    as_object = Pose((*shape.centre, z), obj_yaw)
     attrs: dict[str, Any] = {"pixels": seg.size, "height_m": round(top_h - seg.floor_m, 3)}
     hollow = float(np.median(seg.heights)) < 0.5 * top_h
-    if long_m >= CONTAINER_MIN_M and (top_h <= PLATE_MAX_M or hollow):
+    wide = long_m >= CONTAINER_MIN_M and short_m >= CONTAINER_SHORT_M
+    if wide and (top_h <= PLATE_MAX_M or hollow):
         color = color_name(colour_px)
         corners = count_corners(hull_all)
         category = "plate" if top_h <= PLATE_MAX_M else "box" if corners == 4 else "bowl"
-        rect = cv2.minAreaRect(hull_all.astype(np.float32))
-        cx, cy = float(rect[0][0]), float(rect[0][1])
-        attrs.update(
-            container=True,
-            shape={"plate": "plate", "box": "tray"}.get(category, "bowl"),
-            footprint=_shrink(hull_all, (cx, cy), WALL_M),
-        )
-        yaw = yaw_all
+        attrs.update(container=True, shape={"plate": "plate", "box": "tray"}.get(category, "bowl"))
+        pose = as_container
         label, name_base = f"{color} {category}", f"{color}_{category}"
     else:
-        shape = top_shape(xy_all[top_sel], xy_all)
         # The top face says what a thing is: on a stack it is the upper block's colour.
         top_px = colour_px[top_sel]
         color = color_name(top_px if len(top_px) >= 20 else colour_px)
-        cx, cy = shape.centre
-        yaw = shape.yaw if shape.corners else _pca_yaw(xy_all[top_sel])
+        pose = as_object
         attrs["container"] = False
         if shape.corners and long_m < CONTAINER_MIN_M:
             category = "block"
@@ -219,21 +162,28 @@ def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description
             category = "object"
             attrs.update(shape="round" if not shape.flat_top else "irregular", corners=0)
             label, name_base = f"{color} object", f"{color}_object"
+    footprint = _shrink(hull_all, rect_c, WALL_M)
+    if attrs["container"]:
+        attrs["footprint"] = footprint
     attrs["name_base"] = name_base
+    attrs["seen_color"] = color
     attrs["size_m"] = round(long_m, 3)
     attrs["extent_m"] = (round(long_m, 3), round(short_m, 3))
-    bottom = plane.z_at(cx, cy) + seg.floor_m
-    top = float(np.percentile(seg.pts[:, 2], 99))
+    bottom = plane.z_at(pose.position[0], pose.position[1]) + seg.floor_m
     return Description(
         color=color,
         category=category,
         label=label,
         name_base=name_base,
-        position=(cx, cy, (bottom + top) / 2),
+        position=(pose.position[0], pose.position[1], (bottom + top) / 2),
         aabb_min=(float(lo_xy[0]), float(lo_xy[1]), bottom),
         aabb_max=(float(hi_xy[0]), float(hi_xy[1]), top),
-        yaw=yaw,
+        yaw=pose.yaw,
         attributes=attrs,
+        shape=shape,
+        as_container=as_container,
+        as_object=as_object,
+        footprint=footprint,
     )
 
 

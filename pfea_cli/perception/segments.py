@@ -33,6 +33,9 @@ class Segment:
     """Metres above the table plane, per point."""
     floor_m: float = 0.0
     """Height its bottom rests at (a container's floor for what lies in it)."""
+    group: int = -1
+    """Segments cut apart by colour from one region share a group (>= 0): recognition may
+    join them again when together they are one known thing."""
 
     @property
     def size(self) -> int:
