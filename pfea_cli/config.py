@@ -159,17 +159,10 @@ class PerceptionSettings:
     robot_radius_m: float = 0.16
     """tabletop-seg: segments reaching within this xy distance of the robot base (the world
     origin) are the robot, not objects, metres."""
-    recognise: bool = True
-    """tabletop-seg: name each segment by scoring its measurements against the object catalog and
-    the taught objects (false: only colour/shape descriptions such as 'yellow object')."""
-    recognise_catalog: bool = True
-    """tabletop-seg: score against the built-in catalog too (false: only taught objects)."""
-    recognition_min_p: float = 0.5
-    """tabletop-seg: a reading this probable (0..1) names a segment, unless the next reading is
-    at least ambiguity_ratio of it (then pfea asks which it is)."""
+    recognise: str = "catalog+taught"
+    """tabletop-seg names segments from: 'catalog+taught', 'taught' (your objects only), 'off'."""
     user_catalog: str = ""
-    """JSON file of the objects taught with `pfea teach`; empty: $XDG_DATA_HOME/pfea/taught.json
-    (~/.local/share/pfea/taught.json)."""
+    """Objects taught with `pfea teach` (JSON); empty: $XDG_DATA_HOME/pfea/taught.json."""
 
 
 @dataclass(frozen=True)

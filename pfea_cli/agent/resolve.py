@@ -148,13 +148,13 @@ def _named(
 
 
 def _as_description(words: str, pool: list[ObjectView]) -> list[ObjectView]:
-    """'red block' read as colour + kind when no object has that name."""
+    """'red block' read as colour + kind, 'box' as a kind, when no object has that name."""
     parts = words.split()
-    if len(parts) != 2:
+    if len(parts) not in (1, 2):
         return []
-    colour, noun = parts
+    colour, noun = (None, parts[0]) if len(parts) == 1 else parts
     cats = {c for c, nouns in CATEGORY_NOUNS.items() if noun in nouns}
-    return [o for o in pool if o.color == colour and o.category in cats]
+    return [o for o in pool if (colour is None or o.color == colour) and o.category in cats]
 
 
 def _which(words: str, labels: Sequence[str], views: Sequence[ObjectView] = ()) -> str:

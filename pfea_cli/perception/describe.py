@@ -130,15 +130,10 @@ def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description
     _, hull_all = outline(xy_all)
     yaw_all, (long_m, short_m) = rect_yaw(hull_all)
     lo_xy, hi_xy = xy_all.min(axis=0), xy_all.max(axis=0)
-    bottom_z = plane.z_at(*xy_all.mean(axis=0)) + seg.floor_m
     top = float(np.percentile(seg.pts[:, 2], 99))
-    z = (bottom_z + top) / 2
-    rect = cv2.minAreaRect(hull_all.astype(np.float32))
-    rect_c = (float(rect[0][0]), float(rect[0][1]))
     shape = top_shape(xy_all[top_sel], xy_all)
-    as_container = Pose((*rect_c, z), yaw_all)
-    obj_yaw = shape.yaw if shape.corners else _pca_yaw(xy_all[top_sel])
-    as_object = Pose((*shape.centre, z), obj_yaw)
+    as_container, as_object = _poses(seg, plane, hull_all, yaw_all, shape, top, top_sel)
+    rect_c = as_container.position[:2]
     attrs: dict[str, Any] = {"pixels": seg.size, "height_m": round(top_h - seg.floor_m, 3)}
     hollow = float(np.median(seg.heights)) < 0.5 * top_h
     wide = long_m >= CONTAINER_MIN_M and short_m >= CONTAINER_SHORT_M
@@ -185,6 +180,24 @@ def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description
         as_object=as_object,
         footprint=footprint,
     )
+
+
+def _poses(
+    seg: Segment,
+    plane: Plane,
+    hull: np.ndarray,
+    yaw_all: float,
+    shape: Shape,
+    top: float,
+    top_sel: np.ndarray,
+) -> tuple[Pose, Pose]:
+    """Where it is read as a container (its outline's rectangle) and as an object (its top)."""
+    xy = seg.pts[:, :2]
+    z = (plane.z_at(*xy.mean(axis=0)) + seg.floor_m + top) / 2
+    rect = cv2.minAreaRect(hull.astype(np.float32))
+    as_container = Pose((float(rect[0][0]), float(rect[0][1]), z), yaw_all)
+    obj_yaw = shape.yaw if shape.corners else _pca_yaw(xy[top_sel])
+    return as_container, Pose((*shape.centre, z), obj_yaw)
 
 
 def _block_names(color: str, corners: int, attrs: dict[str, Any]) -> tuple[str, str]:

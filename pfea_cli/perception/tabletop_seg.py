@@ -20,23 +20,23 @@ from pfea_cli.config import PerceptionSettings
 from pfea_cli.messages import ObjectView, Observation
 from pfea_cli.perception.camera import CameraModel
 from pfea_cli.perception.describe import hue_classes
-from pfea_cli.perception.naming import (
-    Recognizer,
-    keep_containers,
-    look,
-    split_stacks,
-    views_from,
-)
+from pfea_cli.perception.looking import Recognizer, look
+from pfea_cli.perception.naming import views_from
 from pfea_cli.perception.recognize import candidates
 from pfea_cli.perception.segments import Plane, Segment
 from pfea_cli.perception.splitting import rest_in_containers, split_colours, split_contents
 from pfea_cli.perception.taught import UserCatalog
+from pfea_cli.perception.tracking import keep_containers, split_stacks
 
 log = logging.getLogger(__name__)
 
 FLOATING_M = 0.06
 """A segment whose lowest points are this high above the table is held by the arm, not on it."""
 _CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+RECOGNISE = ("catalog+taught", "taught", "off")
+MIN_P = 0.5
+"""A reading this probable (0..1) names a segment, unless the next one is at least
+[perception] ambiguity_ratio of it (then pfea asks which it is)."""
 MIN_PART_M = 0.015
 """A segment (or colour region) smaller than this across is a sliver, not an object."""
 
@@ -195,6 +195,11 @@ class TabletopSegmenter:
         self.parts: list[Segment] = []
         """The segments of the last observation, in the order of its views."""
         self._previous: tuple[ObjectView, ...] = ()
+        if settings.recognise not in RECOGNISE:
+            raise ValueError(
+                f"[perception] recognise = {settings.recognise!r}; use one of "
+                f"{', '.join(RECOGNISE)}"
+            )
         self.user_catalog = UserCatalog.at(settings.user_catalog)
         self.seconds = 0.0
         """Time spent in segmentation + description, summed over observe() calls."""
@@ -202,10 +207,10 @@ class TabletopSegmenter:
     def recognizer(self) -> Recognizer | None:
         """Catalog and taught objects as of now (a `pfea teach` elsewhere is seen at once)."""
         s = self.settings
-        if not s.recognise:
+        if s.recognise == "off":
             return None
-        cands = candidates(self.user_catalog.load(), s.recognise_catalog)
-        return Recognizer(cands, s.recognition_min_p, s.ambiguity_ratio)
+        cands = candidates(self.user_catalog.load(), s.recognise == "catalog+taught")
+        return Recognizer(cands, MIN_P, s.ambiguity_ratio)
 
     def observe(self) -> Observation:
         frame = self._read()

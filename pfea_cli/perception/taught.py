@@ -63,15 +63,17 @@ def crop_features(rgb: np.ndarray, seg: Segment) -> Features:
     """Colour histogram of the segment's pixels and ORB descriptors of its enlarged crop."""
     px = np.ascontiguousarray(rgb[seg.vs, seg.us], np.uint8).reshape(-1, 1, 3)
     hsv = cv2.cvtColor(px, cv2.COLOR_RGB2HSV)
-    hist = cv2.calcHist([hsv], [0, 1], None, list(HIST_BINS), [0, 180, 0, 256]).ravel()
-    hist = hist / max(float(hist.sum()), 1.0)
+    counts = cv2.calcHist([hsv], [0, 1], None, list(HIST_BINS), [0, 180, 0, 256]).ravel()
+    hist = counts / max(float(counts.sum()), 1.0)
     v0, v1, u0, u1 = seg.vs.min(), seg.vs.max() + 1, seg.us.min(), seg.us.max() + 1
     mask = np.zeros((v1 - v0, u1 - u0), np.uint8)
     mask[seg.vs - v0, seg.us - u0] = 255
     gray = cv2.cvtColor(np.ascontiguousarray(rgb[v0:v1, u0:u1], np.uint8), cv2.COLOR_RGB2GRAY)
     big = cv2.resize(gray, None, fx=CROP_SCALE, fy=CROP_SCALE, interpolation=cv2.INTER_CUBIC)
     big_mask = cv2.resize(mask, None, fx=CROP_SCALE, fy=CROP_SCALE, interpolation=cv2.INTER_NEAREST)
-    orb = cv2.ORB_create(nfeatures=ORB_FEATURES, edgeThreshold=15, patchSize=15)
+    orb = cv2.ORB_create(  # type: ignore[attr-defined]  # opencv's stubs miss the factory
+        nfeatures=ORB_FEATURES, edgeThreshold=15, patchSize=15
+    )
     _, desc = orb.detectAndCompute(big, big_mask)
     return Features([round(float(h), 5) for h in hist], b"" if desc is None else desc.tobytes())
 

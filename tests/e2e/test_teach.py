@@ -28,7 +28,7 @@ SAID = {"binder_clip": "my clip", "stapler": "my stapler", "eraser": "eraser",
 CONFIG = """
 [perception]
 engine = "tabletop-seg"
-recognise_catalog = false
+recognise = "taught"
 user_catalog = "{taught}"
 
 [jaka]
@@ -129,6 +129,25 @@ def test_taught_objects_are_carried_out_on_a_new_layout(
         assert goals.check(truth, [{"pred": "in", "objects": [name], "container": "box"}]) == []
         others = [v.name for v in truth if v.name not in (name, "box")]
         assert goals.check(truth, [{"pred": "not_in", "objects": others, "container": "box"}]) == []
+    finally:
+        emu.shutdown()
+        backend.halt()
+        backend.world.close()
+
+
+@pytest.mark.slow
+def test_without_teaching_the_stapler_is_not_known(tmp_path: Path) -> None:
+    frames = tmp_path / "frames"
+    backend, calibration = sim_backend(Config(), 11, 7, frames)
+    assert calibration is not None
+    emu = JakaEmulator(command_port=0, state_port=-1, arm=backend).start()
+    config = tmp_path / "pfea.toml"
+    config.write_text(CONFIG.format(taught=tmp_path / "none.json", port=emu.command_port))
+    try:
+        args = ["--frames", str(frames), "--calibration", str(calibration)]
+        code, out = _cli(config, "run", "--arm", "jaka", *args, "Put the stapler in the box")
+        said = " ".join(out.split())
+        assert code == 1 and "I don't see a stapler" in said and "did not move" in said
     finally:
         emu.shutdown()
         backend.halt()

@@ -99,8 +99,12 @@ def test_close_readings_are_left_unsure_with_both_names():
     lemon, banana = _as_seen("lemon"), _as_seen("banana")
 
     def between(t: float) -> Measurement:  # sizes part way from the lemon's to the banana's
-        sizes = {k: math.exp((1 - t) * math.log(getattr(lemon, k)) + t * math.log(getattr(banana, k)))
-                 for k in ("long_m", "short_m", "height_m")}  # fmt: skip
+        def mix(k: str) -> float:
+            return math.exp(
+                (1 - t) * math.log(getattr(lemon, k)) + t * math.log(getattr(banana, k))
+            )
+
+        sizes = {k: mix(k) for k in ("long_m", "short_m", "height_m")}
         return Measurement(**{**lemon.to_json(), **sizes})
 
     def odds(t: float) -> float:
