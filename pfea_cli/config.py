@@ -141,8 +141,8 @@ class PerceptionSettings:
     nms_iou: float = 0.3
     """owlv2 / owl-vit: boxes overlapping a better one by more than this IoU (0..1) are dropped."""
     ambiguity_ratio: float = 0.6
-    """A second candidate scoring at least this fraction of the best one makes a phrase
-    ambiguous (the skill asks back instead of picking one)."""
+    """A second candidate (an owl box, a tabletop-seg reading) scoring at least this fraction of
+    the best one makes it ambiguous: pfea asks back instead of picking one."""
     clip_min_score: float = 0.2
     """clip: crops whose image-text cosine similarity (-1..1) is below this do not match."""
     device: str = "cpu"

@@ -24,6 +24,9 @@ PRINTED_SURROUND = 0.8
 WALL_ZONE_M = 0.015
 """In a container, points this close to its outline (seen from above) are its walls."""
 WALL_CELL_M = 0.002
+RIM_PERCENTILE = 75
+OVER_RIM_M = 0.024
+"""Near the outline, what rises this far above the walls' upper quartile lies over the rim."""
 LOW_RIM_M = 0.02
 """A container whose outline is mostly lower than this is a plate..."""
 PLATE_TOP_M = 0.025
@@ -58,9 +61,13 @@ def split_contents(seg: Segment, s: PerceptionSettings) -> list[Segment]:
     # shaft belongs to its handle).
     inner = _wall_distance(seg) >= WALL_ZONE_M
     wall = ~inner & (seg.heights > floor + s.min_height_m)
-    if wall.any() and float(np.median(seg.heights[wall])) < LOW_RIM_M:
-        # A plate's rim is low: what rises above it near the outline lies across it (a banana).
-        inner |= seg.heights > PLATE_TOP_M
+    if wall.any():
+        # What rises well above the walls near the outline lies over the rim (a wrench); a
+        # plate's rim is low: what rises above it lies across it (a banana).
+        walls = seg.heights[wall]
+        low = float(np.median(walls)) < LOW_RIM_M
+        over = PLATE_TOP_M if low else float(np.percentile(walls, RIM_PERCENTILE)) + OVER_RIM_M
+        inner |= seg.heights > over
     lifted = (seg.heights > floor + s.min_height_m) & inner
     raised = (seg.heights > floor + CONTENT_STEP_M) & inner
     img = np.zeros(shape, np.uint8)

@@ -107,7 +107,7 @@ def keep_containers(seen: list[Seen], previous: tuple[ObjectView, ...]) -> list[
             and s.desc.attributes.get("seen_color") == colour
             and p.aabb_min[0] - TRACK_M <= s.desc.position[0] <= p.aabb_max[0] + TRACK_M
             and p.aabb_min[1] - TRACK_M <= s.desc.position[1] <= p.aabb_max[1] + TRACK_M
-            and abs(s.desc.aabb_max[2] - p.aabb_max[2]) < TRACK_M
+            and s.desc.aabb_max[2] > p.aabb_max[2] - TRACK_M  # (or more: a tool over its rim)
             and _across(s.desc.view("")) <= SAME_SIZE[1] * _across(p)
             and not a_thing(s)  # a red block in the red bowl is no piece of it
         ]
