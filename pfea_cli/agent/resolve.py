@@ -186,19 +186,11 @@ def _filters(ref: Ref, chosen: list[ObjectView]) -> list[ObjectView]:
         tests.append(lambda o: bool(_letter(o)) and _letter(o) > ref.letter_after)
     if not tests:
         return chosen
-    sure = [o for o in chosen if not readings.maybe(o) and all(test(o) for test in tests)]
-    unsure = [o for o in chosen if readings.maybe(o)]
-    split = {o.name: readings.split_by_test(o, lambda v: all(t(v) for t in tests)) for o in unsure}
     single = ref.definite and not ref.plural and ref.quantity not in ("all", "each", "only")
-    torn = [o for o in unsure if all(split[o.name])]
-    if single and sure:
-        return sure  # 'the citrus one': the lemon, not the thing that may be one
-    if single and len(torn) == 1 and not any(o not in torn and split[o.name][0] for o in unsure):
-        # The words hold under one close reading and not the other: ask which it is.
-        yes = tuple(readings.label_of_reading(n) for n in split[torn[0].name][0])
-        raise Refusal(readings.question(torn[0]), yes, ref.words)
-    # Otherwise an unsure view counts when the words hold under its best reading.
-    return sure + [o for o in unsure if readings.maybe(o)[0] in split[o.name][0]]
+    kept, ask = readings.keep_passing(chosen, lambda o: all(test(o) for test in tests), single)
+    if ask is not None:  # the words hold under one close reading and not the other
+        raise Refusal(readings.question(ask[0]), ask[1], ref.words)
+    return kept
 
 
 def _tags(o: ObjectView) -> tuple[str, ...]:

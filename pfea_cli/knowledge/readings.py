@@ -19,7 +19,7 @@ never needed.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Collection
+from collections.abc import Callable, Collection, Sequence
 
 from pfea_cli.knowledge.catalog import catalog
 from pfea_cli.messages import ObjectView
@@ -67,3 +67,25 @@ def question(view: ObjectView) -> str:
     labels = [f"the {label_of_reading(n)}" for n in maybe(view)]
     listed = ", ".join(labels[:-1]) + f" or {labels[-1]}" if len(labels) > 1 else labels[0]
     return f"Is that {listed}?"
+
+
+def keep_passing(
+    views: Sequence[ObjectView], test: Callable[[ObjectView], bool], single: bool
+) -> tuple[list[ObjectView], tuple[ObjectView, tuple[str, ...]] | None]:
+    """The views a description's `test` holds for, and what to ask instead, if anything.
+
+    A sure view counts when the test holds for it; an unsure one when it holds under its best
+    reading. For a `single` definite description ('the citrus one') a sure view wins over
+    unsure ones, and when the only candidate is an unsure view the test holds for under some of
+    its close readings and not others, the answer is to ask: (that view, the labels of the
+    readings under which it holds)."""
+    sure = [v for v in views if not maybe(v) and test(v)]
+    unsure = [v for v in views if maybe(v)]
+    split = {id(v): split_by_test(v, test) for v in unsure}
+    if single and sure:
+        return sure, None
+    torn = [v for v in unsure if all(split[id(v)])]
+    whole = [v for v in unsure if split[id(v)][0] and not split[id(v)][1]]
+    if single and len(torn) == 1 and not whole:
+        return [], (torn[0], tuple(label_of_reading(n) for n in split[id(torn[0])][0]))
+    return sure + [v for v in unsure if maybe(v)[0] in split[id(v)][0]], None

@@ -17,6 +17,9 @@ from pfea_cli.perception.segments import Plane, Segment
 from pfea_cli.perception.taught import crop_features
 
 READINGS_KEPT = 3
+"""Readings an ObjectView carries (attributes["readings"])."""
+PLATE_HEIGHT_M = 0.02
+"""A segment this low may be (a piece of) a plate."""
 
 
 @dataclasses.dataclass
@@ -70,12 +73,11 @@ def look(
     return [s for i, s in enumerate(seen) if i not in drop] + joined
 
 
-def a_thing(s: Seen) -> bool:
-    """Confidently something that is not a container."""
-    r = s.reading
-    if r is None or not r.ranked or r.ranked[0][1] < 0.5:
+def a_thing(s: Seen, recognizer: Recognizer) -> bool:
+    """Confidently something, and no container: neither hollow nor as low as a plate."""
+    if s.measurement is None or not sure(s.reading, recognizer):
         return False
-    return not s.measurement or not s.measurement.hollow and s.desc.attributes["height_m"] > 0.02
+    return not s.measurement.hollow and s.measurement.height_m > PLATE_HEIGHT_M
 
 
 def _look_at(seg: Segment, plane: Plane, rgb: np.ndarray, recognizer: Recognizer | None) -> Seen:
@@ -89,6 +91,7 @@ def _look_at(seg: Segment, plane: Plane, rgb: np.ndarray, recognizer: Recognizer
 
 
 def join(parts: list[Segment]) -> Segment:
+    """One segment of several (resting where the lowest of them does)."""
     return Segment(
         np.concatenate([p.vs for p in parts]),
         np.concatenate([p.us for p in parts]),
@@ -99,6 +102,7 @@ def join(parts: list[Segment]) -> Segment:
 
 
 def sure(reading: Reading | None, recognizer: Recognizer) -> bool:
+    """The best reading is probable enough and clearly ahead of the next."""
     ranked = reading.ranked if reading is not None else []
     return (
         bool(ranked)

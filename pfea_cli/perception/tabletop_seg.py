@@ -222,7 +222,8 @@ class TabletopSegmenter:
         seg = self.last = segment_frame(rgb, depth, self.camera, self.settings)
         parts = split_stacks(seg.segments, seg.plane, self._previous, self.settings.min_pixels)
         recognizer = self.recognizer()
-        seen = keep_containers(look(parts, seg.plane, rgb, recognizer), self._previous)
+        seen = look(parts, seg.plane, rgb, recognizer)
+        seen = keep_containers(seen, self._previous, recognizer)
         self.parts = [s.seg for s in seen]
         views = views_from(seen, self._previous, recognizer)
         self._previous = tuple(views)

@@ -92,7 +92,9 @@ def _part(seg: Segment, sel: np.ndarray, floor: float) -> Segment:
     return Segment(seg.vs[sel], seg.us[sel], seg.pts[sel], seg.heights[sel], floor_m=floor)
 
 
-def keep_containers(seen: list[Seen], previous: tuple[ObjectView, ...]) -> list[Seen]:
+def keep_containers(
+    seen: list[Seen], previous: tuple[ObjectView, ...], recognizer: Recognizer | None
+) -> list[Seen]:
     """Join the pieces of each container recognised in the last frame into one, named as it was
     (a banana across a plate cuts the plate's image in two)."""
     out = list(seen)
@@ -109,7 +111,7 @@ def keep_containers(seen: list[Seen], previous: tuple[ObjectView, ...]) -> list[
             and p.aabb_min[1] - TRACK_M <= s.desc.position[1] <= p.aabb_max[1] + TRACK_M
             and s.desc.aabb_max[2] > p.aabb_max[2] - TRACK_M  # (or more: a tool over its rim)
             and _across(s.desc.view("")) <= SAME_SIZE[1] * _across(p)
-            and not a_thing(s)  # a red block in the red bowl is no piece of it
+            and not (recognizer and a_thing(s, recognizer))  # a red block in the red bowl
         ]
         if not pieces:
             continue
