@@ -140,8 +140,8 @@ class PerceptionSettings:
     nms_iou: float = 0.3
     """owlv2 / owl-vit: boxes overlapping a better one by more than this IoU (0..1) are dropped."""
     ambiguity_ratio: float = 0.6
-    """A second candidate scoring at least this fraction of the best one makes a phrase
-    ambiguous (the skill asks back instead of picking one)."""
+    """A second candidate (an owl box, a tabletop-seg reading) scoring at least this fraction of
+    the best one makes it ambiguous: pfea asks back instead of picking one."""
     clip_min_score: float = 0.2
     """clip: crops whose image-text cosine similarity (-1..1) is below this do not match."""
     device: str = "cpu"
@@ -158,6 +158,10 @@ class PerceptionSettings:
     robot_radius_m: float = 0.16
     """tabletop-seg: segments reaching within this xy distance of the robot base (the world
     origin) are the robot, not objects, metres."""
+    recognise: str = "catalog+taught"
+    """tabletop-seg names segments from: 'catalog+taught', 'taught' (your objects only), 'off'."""
+    user_catalog: str = ""
+    """Objects taught with `pfea teach` (JSON); empty: $XDG_DATA_HOME/pfea/taught.json."""
 
 
 @dataclass(frozen=True)

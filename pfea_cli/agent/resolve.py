@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from pfea_cli.knowledge import geometry
+from pfea_cli.knowledge import geometry, readings
 from pfea_cli.knowledge.catalog import catalog
 from pfea_cli.language.frames import Ref
 from pfea_cli.language.lexicon import CATEGORY_NOUNS
@@ -99,8 +99,17 @@ def resolve(ref: Ref, scene: Scene, pool: list[ObjectView] | None = None) -> lis
     chosen = [o for o in chosen if o.name not in scene.kept or o.name in named]
     chosen = _exclude(ref, scene, chosen)
     if not chosen:
-        raise Refusal(_missing(ref))
+        raise Refusal(_missing(ref) + _unnamed(scene))
     return _pick(ref, scene, chosen)
+
+
+def _unnamed(scene: Scene) -> str:
+    """'; I see the yellow object but can't tell what it is': what recognition could not name."""
+    views = [o for o in scene.movable if "readings" in o.attributes and not o.attributes.get(
+        "recognised")]  # fmt: skip
+    if not views:
+        return ""
+    return f"; I see {the(views)} but can't tell what {'it is' if len(views) == 1 else 'they are'}"
 
 
 def _base(ref: Ref, scene: Scene, pool: list[ObjectView]) -> list[ObjectView]:
@@ -129,6 +138,9 @@ def _named(
     seen = [o for o in pool if o.name in group]
     if seen:
         return seen
+    unsure = [o for o in pool if readings.answers_to(o, group)]  # knowledge/readings.py
+    if unsure:
+        return unsure
     described = _as_description(words, pool)
     if described:
         return described
@@ -137,17 +149,17 @@ def _named(
         raise Refusal(f"I can't move the {anywhere[0].label}")
     name = sorted(group)[0]
     label = label_of(name)
-    raise Refusal(f"I don't see {article(label)} {label}")
+    raise Refusal(f"I don't see {article(label)} {label}{_unnamed(scene)}")
 
 
 def _as_description(words: str, pool: list[ObjectView]) -> list[ObjectView]:
-    """'red block' read as colour + kind when no object has that name."""
+    """'red block' read as colour + kind, 'box' as a kind, when no object has that name."""
     parts = words.split()
-    if len(parts) != 2:
+    if len(parts) not in (1, 2):
         return []
-    colour, noun = parts
+    colour, noun = (None, parts[0]) if len(parts) == 1 else parts
     cats = {c for c, nouns in CATEGORY_NOUNS.items() if noun in nouns}
-    return [o for o in pool if o.color == colour and o.category in cats]
+    return [o for o in pool if (colour is None or o.color == colour) and o.category in cats]
 
 
 def _which(words: str, labels: Sequence[str], views: Sequence[ObjectView] = ()) -> str:
@@ -177,7 +189,13 @@ def _filters(ref: Ref, chosen: list[ObjectView]) -> list[ObjectView]:
         tests.append(lambda o: bool(_letter(o)) and _letter(o) < ref.letter_before)
     if ref.letter_after:
         tests.append(lambda o: bool(_letter(o)) and _letter(o) > ref.letter_after)
-    return [o for o in chosen if all(test(o) for test in tests)]
+    if not tests:
+        return chosen
+    single = ref.definite and not ref.plural and ref.quantity not in ("all", "each", "only")
+    kept, ask = readings.keep_passing(chosen, lambda o: all(test(o) for test in tests), single)
+    if ask is not None:  # the words hold under one close reading and not the other
+        raise Refusal(readings.question(ask[0]), ask[1], ref.words)
+    return kept
 
 
 def _tags(o: ObjectView) -> tuple[str, ...]:

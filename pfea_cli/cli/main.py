@@ -22,6 +22,7 @@ from pfea_cli.cli import (
     serve,
     sim,
     sim_bench,
+    teach,
     voice,
 )
 from pfea_cli.cli import common as cli_common
@@ -57,6 +58,7 @@ COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (
     ("jaka-emulator", jaka.jaka_emulator),
     ("bench", bench.bench),
     ("perception-bench", perception.perception_bench),
+    ("teach", teach.teach),
     ("calibrate", calibrate.calibrate),
 )
 """Every `pfea` command: its name and the function that runs it, in `pfea --help` order."""
