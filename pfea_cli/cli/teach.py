@@ -7,11 +7,10 @@ from contextlib import contextmanager
 from typing import Annotated, Any
 
 import typer
-from rich.markup import escape
 
 from pfea_cli import config as config_mod
 from pfea_cli.cli import common as cli_common
-from pfea_cli.cli.common import UserError, console, default
+from pfea_cli.cli.common import UserError, console, default, plain
 
 Name = Annotated[
     str | None, typer.Argument(help='what it is called, e.g. "stapler" or "my blue mug"')
@@ -119,9 +118,9 @@ def teach(
         if list_:
             taught = user.load()
             if not taught:
-                console.print(f"No taught objects in {escape(str(user.path))}.")
+                console.print(f"No taught objects in {plain(str(user.path))}.")
             for t in taught.values():
-                console.print(escape(describe_taught(t)), highlight=False)
+                console.print(plain(describe_taught(t)), highlight=False)
             return
         if forget:
             gone = catalog_name(forget)[0]
@@ -129,11 +128,11 @@ def teach(
                 raise TeachError(
                     f"no taught object '{gone}' in {user.path}; see `pfea teach --list`"
                 )
-            console.print(f"Forgot the {escape(gone.replace('_', ' '))}.")
+            console.print(f"Forgot the {plain(gone.replace('_', ' '))}.")
             return
         if not name:
             raise UserError("name the object, e.g. `pfea teach stapler` (or --list, --forget NAME)",
                             usage=True)  # fmt: skip
         said = _learn(cfg, name, frames, recorded, index, _at(at), category)
-    console.print(escape(said), highlight=False)
-    console.print(f"[dim]stored in {escape(str(user.path))}[/dim]")
+    console.print(plain(said), highlight=False)
+    console.print(f"[dim]stored in {plain(str(user.path))}[/dim]")
