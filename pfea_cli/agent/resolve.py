@@ -181,6 +181,8 @@ def _filters(ref: Ref, chosen: list[ObjectView]) -> list[ObjectView]:
         tests.append(lambda o: not any(t in _tags(o) for t in ref.not_tags))
     if ref.not_categories:
         tests.append(lambda o: o.category not in ref.not_categories)
+    if ref.not_colors:
+        tests.append(lambda o: o.color not in ref.not_colors)
     if ref.symmetric is not None:
         tests.append(lambda o: o.attributes.get("symmetric") is ref.symmetric)
     if ref.sides is not None:
@@ -213,11 +215,18 @@ def _letter(o: ObjectView) -> str:
 
 def _exclude(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
     drop: set[str] = set()
+    everything = list(scene.obs.objects)
     for ex in ref.exclude:
-        try:
-            drop |= {o.name for o in resolve(ex.with_(plural=True), scene)}
-        except Refusal:
-            continue  # 'everything except the pear' with no pear in view: nothing to leave out
+        # 'everything except the cup and the plate': each named one on its own, so one not in
+        # view (or the destination itself) does not lose the others
+        parts = [ex.with_(names=(n,), name_words=()) for n in ex.names] if ex.names else [ex]
+        if ex.names and (ex.categories or ex.colors or ex.tags):
+            parts = [ex]
+        for part in parts:
+            try:
+                drop |= {o.name for o in resolve(part.with_(plural=True), scene, everything)}
+            except Refusal:
+                continue  # 'everything except the pear' with no pear in view: nothing to leave out
     return [o for o in chosen if o.name not in drop]
 
 
@@ -258,7 +267,11 @@ def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
         if len(chosen) != 1:
             raise Refusal(f"which one do you mean by '{ref.words}'?")
         return chosen
-    if len(chosen) > 1 and not ref.plural and ref.quantity not in ("all", "each", "only"):
+    single = not ref.plural and ref.quantity not in ("all", "each", "only")
+    if len(chosen) > 1 and single and ref.definite and (ref.letter_after or ref.letter_before):
+        # 'the letter after G' with H and P on the table: the one that comes next, H
+        return [min(chosen, key=_letter) if ref.letter_after else max(chosen, key=_letter)]
+    if len(chosen) > 1 and single:
         if not ref.definite or ref.quantity in ("any", "some"):
             return chosen[:1]  # 'a fruit', 'any block': one will do
         labels = tuple(o.label for o in chosen)

@@ -73,7 +73,10 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
         lead.used = True  # '..., but leave the cup where it is'
     toks = keeping.corrected(toks)
     refusals.non_command(toks)
-    keep = keeping.negated_keep(toks)
+    but = keeping.but_stays(toks)
+    if but is not None:  # 'put the banana on the plate but the pear remains where it is'
+        return parse_clause(toks[:but], ctx) + parse_clause(toks[but:], ctx)
+    keep = keeping.negated_keep(toks) or keeping.stays(toks)
     if keep is not None:
         if keep.objects.pronoun:  # 'everything except the blocks, don't touch them'
             last = ctx.objects
@@ -102,6 +105,9 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
 
 def _done(ctx: Context, action: Action) -> list[Action]:
     ctx.last = action
+    if isinstance(action, Keep) and action.negated is not None:
+        ctx.relation, where = action.negated  # 'don't put X on the plate, put the pear there'
+        ctx.dest = (where,)
     if not isinstance(action, Keep):
         ctx.objects = action.objects
     if isinstance(action, Place):
@@ -218,10 +224,24 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
         if di is None:
             return Place(objects, "in", (), tidy=True, text=" ".join(t.text for t in toks))
     else:
+        ends_in_it = di is None and obj_toks and obj_toks[-1].text in _IN_IT
+        inside = obj_toks[-1] if ends_in_it else None
+        obj_toks = obj_toks[:-1] if inside is not None else obj_toks
         obj_toks, alternatives = _alternative_dest(obj_toks, di, toks)
         objects = _objects(obj_toks, ctx, verb)
+        anchor = (ctx.dest[:1] if ctx.dest else ()) or (
+            (objects.nearest,) if objects.nearest else ()
+        )
+        if inside is not None and anchor:  # 'put the fruit furthest from the plate on it'
+            inside.used = True
+            relation = "in" if inside.text.startswith("in") else "on"
+            return Place(objects, relation, anchor, text=" ".join(t.text for t in toks))
         if alternatives is not None:
             return Place(objects, "in", alternatives, text=" ".join(t.text for t in toks))
+    there = obj_toks[-1] if obj_toks and obj_toks[-1].text in ("there", "over there") else None
+    if di is None and there is not None and ctx.dest and ctx.relation:
+        there.used = True  # 'don't put the banana on the plate, put the pear there'
+        return Place(objects, ctx.relation, ctx.dest, text=" ".join(t.text for t in toks))
     if di is None:
         return _no_dest(objects, verb, toks)
     rel = toks[di]
@@ -232,6 +252,9 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
 
         place = replace(place, dest=(place.dest[0].with_(match="same_color"),) + place.dest[1:])
     return place
+
+
+_IN_IT = frozenset({"in it", "on it", "in them", "on them", "into it", "onto it"})
 
 
 def _by_colour(toks: list[Token]) -> bool:

@@ -51,12 +51,24 @@ class Piece:
         return self.verb is None and not self.has_dest
 
 
+def _per_each(toks: list[Token], k: int) -> bool:
+    """'..., two on each' / 'one in each': a count per destination, not a destination."""
+    prev = toks[k - 1] if k else None
+    nxt = toks[k + 1] if k + 1 < len(toks) else None
+    rest = [u for u in toks[k + 2 :] if not u.function]
+    return bool(
+        prev is not None and prev.kind == "QUANT" and isinstance(prev.value, int)
+        and nxt is not None and nxt.is_("QUANT", "each") and len(rest) <= 1
+        and all(u.kind in ("CAT", "GEN", "NAME") for u in rest)
+    )  # fmt: skip
+
+
 def dest_index(toks: list[Token]) -> int | None:
     """Index of the relation that opens the destination: the last spatial relation followed by
     something that can be a destination ('in the box', 'on it', 'next to the cup')."""
     for k in range(len(toks) - 1, -1, -1):
         t = toks[k]
-        if t.kind != "REL":
+        if t.kind != "REL" or _per_each(toks, k):
             continue
         after = [
             u

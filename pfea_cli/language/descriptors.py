@@ -31,6 +31,7 @@ class Acc:
     tags: list[str] = field(default_factory=list)
     not_tags: list[str] = field(default_factory=list)
     not_categories: list[str] = field(default_factory=list)
+    not_colors: list[str] = field(default_factory=list)
     generic: bool = False
     plural: bool = False
     definite: bool = True
@@ -49,6 +50,8 @@ class Acc:
     alternatives: list[Ref] = field(default_factory=list)
     exclude: list[Ref] = field(default_factory=list)
     negate_next: bool = False
+    negated: bool = False
+    """The last word read was negated ('not red' ... 'or blue')."""
     one: bool = False
     """Said with 'a' / 'an'."""
 
@@ -94,8 +97,15 @@ def _rest(t: Token, acc: Acc, negate: bool) -> None:
     acc.plural = True
 
 
+def _colour(t: Token, acc: Acc, negate: bool) -> None:
+    (acc.not_colors if negate else acc.colors).append(t.value)
+
+
 def _tag(t: Token, acc: Acc, negate: bool) -> None:
     (acc.not_tags if negate else acc.tags).append(t.value)
+    if not negate:  # 'the sweets', 'the candy': a tag said as a noun, all of them
+        noun = t.text.endswith("s") and not t.text.endswith(("ss", "us", "is"))  # not 'citrus'
+        acc.plural = acc.plural or noun or (t.text in MASS_NOUNS and not acc.one)
 
 
 def _symmetry(t: Token, acc: Acc, negate: bool) -> None:
@@ -125,7 +135,7 @@ READERS: dict[str, Callable[[Token, Acc, bool], None]] = {
     "CAT": _category,
     "GEN": _generic,
     "REST": _rest,
-    "COLOR": _append("colors"),
+    "COLOR": _colour,
     "TAG": _tag,
     "SHAPE": _tag,
     "SYM": _symmetry,

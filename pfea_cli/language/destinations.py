@@ -56,7 +56,7 @@ def destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Ac
         use(apart)
         spread = True
         per_dest = per_dest or 1
-    refs = _dest_refs(dest, relation, ctx)
+    refs = _dest_refs(dest, relation, ctx, objects)
     moved = [r for r in refs if r.exclude]  # 'put every letter in the box except H'
     if moved:
         objects = objects.with_(
@@ -82,6 +82,11 @@ def _distribution(dest: list[Token], objects: Ref) -> tuple[int | None, bool, li
             t.used = True
             each = True
             prev = dest[k - 1] if k else None
+            if prev is not None and prev.kind == "REL" and k >= 2:  # 'two on each'
+                prev.used = True
+                if out and out[-1] is prev:
+                    out.pop()
+                prev = dest[k - 2]
             if prev is not None and prev.kind == "QUANT" and isinstance(prev.value, int):
                 per = prev.value
                 prev.used = True
@@ -96,11 +101,13 @@ def _distribution(dest: list[Token], objects: Ref) -> tuple[int | None, bool, li
     return per, each, out
 
 
-def _dest_refs(dest: list[Token], relation: str, ctx: Context) -> tuple[Ref, ...]:
+def _dest_refs(dest: list[Token], relation: str, ctx: Context, objects: Ref) -> tuple[Ref, ...]:
     if not [t for t in dest if not t.function] or all(
         t.text in ("it", "there", "them") or t.function for t in dest
     ):
         use(dest)
+        if not ctx.dest and objects.nearest is not None and objects.nearest.describes_anything:
+            return (objects.nearest,)  # 'move the block nearest the green bowl into it'
         if not ctx.dest:
             raise Unclear("put it where? Name the place, e.g. 'in the box'")
         return ctx.dest

@@ -25,6 +25,8 @@ class Ref:
     tags: tuple[str, ...] = ()
     not_tags: tuple[str, ...] = ()
     not_categories: tuple[str, ...] = ()
+    not_colors: tuple[str, ...] = ()
+    """'the block that isn't red or blue'."""
     symmetric: bool | None = None
     sides: int | None = None
     letter_before: str = ""
@@ -64,7 +66,7 @@ class Ref:
     def describes_anything(self) -> bool:
         return bool(
             self.names or self.categories or self.generic or self.colors or self.tags
-            or self.not_tags or self.not_categories or self.rest or self.pronoun
+            or self.not_tags or self.not_categories or self.not_colors or self.rest or self.pronoun
             or self.symmetric is not None or self.sides is not None or self.superlative
             or self.nearest or self.letter_before or self.letter_after or self.alternatives
         )  # fmt: skip

@@ -47,6 +47,36 @@ def _negated_place(verb: Token, rest: list[Token], di: int | None) -> tuple[str,
     return None if where is None else (str(rest[di].value), where)
 
 
+def stays(toks: list[Token]) -> Keep | None:
+    """'the pear stays put', 'the cup should stay where it is' (the object before the word),
+    'keep your hands off the pear', 'avoid the cup' (the object after it)."""
+    at = next((k for k, t in enumerate(toks) if t.kind == "KEEPV" and t.value in ("stay", "off")),
+              None)  # fmt: skip
+    if at is None or any(t.kind == "VERB" for t in toks[:at]):
+        return None
+    word = toks[at]
+    said = toks[:at] if word.value == "stay" else toks[at + 1 :]
+    if said and said[0].is_("EXCEPT", "but"):  # '..., but the pear stays where it is'
+        said[0].used = True
+        said = said[1:]
+    ref = parse_ref([t for t in said if t.kind != "AUX"])
+    if ref is None:
+        return None
+    _use([word] + [t for t in toks if t.kind in ("KEEPW", "REL", "LOC", "DET", "FILLER", "AUX")
+                   and not t.used])  # fmt: skip
+    return Keep(ref, " ".join(t.text for t in toks))
+
+
+def but_stays(toks: list[Token]) -> int | None:
+    """Where '..., but the pear stays where it is' starts inside one clause with a verb."""
+    for k, t in enumerate(toks):
+        if k and t.is_("EXCEPT", "but") and any(u.kind == "VERB" for u in toks[:k]):
+            rest = toks[k + 1 :]
+            if not any(u.kind == "VERB" for u in rest) and stays(copy_tokens(toks[k:])):
+                return k
+    return None
+
+
 def keeps(toks: list[Token]) -> bool:
     """'leave X', 'leave X alone / where it is / on the table', not 'leave X on the plate'."""
     di = dest_index(toks)

@@ -41,7 +41,7 @@ FILLERS = (
 read by the parser where they matter (sequence, 'X too', pronouns); left over, they are filler."""
 
 DETERMINERS = ("the", "a", "an", "this", "that", "these", "those", "my", "your", "our")
-CONJUNCTIONS = ("and", "or", "plus", "along with", "together with", "as well as", "&")
+CONJUNCTIONS = ("and", "or", "nor", "plus", "along with", "together with", "as well as", "&")
 AUX = (
     "is", "are", "be", "been", "being", "was", "were", "should", "should be", "must", "need",
     "needs", "need to", "needs to", "has to", "have to", "want", "wants", "to", "will", "would",
@@ -144,7 +144,8 @@ EXCEPT = (
 )  # fmt: skip
 
 NEGATIONS = ("don't", "do not", "dont", "never", "no", "not", "doesn't", "does not", "nothing",
-             "aren't", "isn't", "are not", "is not", "without", "none", "won't")  # fmt: skip
+             "aren't", "isn't", "are not", "is not", "without", "none", "won't",
+             "neither")  # fmt: skip
 
 COLOR_WORDS = {"grey": "gray", "violet": "purple", "beige": "tan", "gold": "yellow",
                "golden": "yellow", "silver": "gray", "crimson": "red", "navy": "blue",
@@ -215,6 +216,12 @@ SYMMETRY = {"symmetric": True, "symmetrical": True, "geometrically symmetric": T
             "nonsymmetric": False, "unsymmetric": False, "unsymmetrical": False}  # fmt: skip
 
 STACK_NOUNS = ("tower", "stack", "pile", "column", "heap", "pyramid")
+STAY_WORDS = ("stay", "stays", "stay put", "stays put", "remain", "remains", "stay there",
+              "stays there", "stay here", "stays here", "staying", "remaining where")  # fmt: skip
+"""'the pear stays put', 'the cup and the banana should stay where they are'."""
+HANDS_OFF = ("hands off", "keep your hands off", "keep away from", "stay away from",
+             "keep off", "steer clear of", "avoid")  # fmt: skip
+"""'keep your hands off the pear': leave it alone."""
 KEEP_VERBS = ("leave", "keep", "touch", "move", "disturb", "mess with", "touching", "moving",
               "disturbing", "bumping", "bump", "knocking", "knock")  # fmt: skip
 MATCH_WORDS = ("same", "match", "matching", "matches", "matched", "own", "corresponding",
@@ -350,8 +357,7 @@ CATEGORY_NOUNS: dict[str, tuple[str, ...]] = {
     "bowl": ("bowl", "bowls"),
     "fruit": ("fruit", "fruits", "piece of fruit", "pieces of fruit", "fruity things"),
     "plate": ("plate", "plates", "dish", "dishes"),
-    "snack": ("snack", "snacks", "treat", "treats", "sweets", "sweet", "junk food", "candy",
-              "candies"),
+    "snack": ("snack", "snacks", "treat", "treats", "junk food"),
     "daily": ("daily-use item", "daily-use items", "daily use item", "daily use items",
               "daily item", "daily items", "everyday item", "everyday items", "everyday object",
               "everyday objects", "toiletry", "toiletries", "household item", "household items",
@@ -382,6 +388,10 @@ def lexicon() -> dict[str, Entry]:
     add(NEGATIONS, "NEG")
     add(EXCEPT, "EXCEPT")
     add(UNSUPPORTED_VERBS, "UNSUP")
+    for verb in UNSUPPORTED_VERBS:  # 'the thing for turning screws', 'what hits nails'
+        first, _, rest = verb.partition(" ")
+        third = first + ("es" if first.endswith(("sh", "ch", "ss", "x", "o")) else "s")
+        add((*_verb_forms(verb), third + (f" {rest}" if rest else "")), "UNSUP", verb)
     add(QUESTION_WORDS, "QUESTION")
     for word, sym in SYMMETRY.items():
         lex[word] = Entry("SYM", sym)
@@ -401,6 +411,8 @@ def lexicon() -> dict[str, Entry]:
         "KEEPV",
     )
     add(KEEP_WORDS, "KEEPW")
+    add(STAY_WORDS, "KEEPV", "stay")
+    add(HANDS_OFF, "KEEPV", "off")
     add(CHOICE_WORDS, "CHOICE")
     add(SEQUENCE, "SEQ")
     add(MATCH_WORDS, "MATCH")

@@ -103,6 +103,9 @@ def _joins(p: Piece, prev: Piece, prev_tokens: list[Token]) -> bool:
     opener = next((t for t in p.tokens if t.kind != "PUNCT"), None)
     if opener is not None and (opener.kind == "CORR" or opener.text in _CORRECTIONS):
         return True  # ', sorry, I meant the sponge': corrects the clause before
+    stay = any(t.kind == "KEEPV" and t.value == "stay" for t in p.tokens)
+    if stay and p.sep == "and" and prev.bare and not prev.any_verb:
+        return True  # 'the cup | and the banana stay where they are': one subject
     if p.verb is not None or any(t.kind == "KEEPV" for t in p.tokens):
         return False
     if p.any_verb:  # 'the sponge and the soap put away in the box': the subject goes on
@@ -113,6 +116,9 @@ def _joins(p: Piece, prev: Piece, prev_tokens: list[Token]) -> bool:
         return True
     if head.kind == "QUANT" and head.value == "each" and len(p.content()) <= 2:
         return True  # ', two each'
+    each = any(t.is_("QUANT", "each") for t in p.tokens)
+    if each and not p.has_dest and prev.has_dest and len(p.content()) <= 4:
+        return True  # ', two on each'
     prev_is_stack = actions.is_stack_clause(prev_tokens)
     if p.has_dest:  # 'put the apple | and the pear on the plate': the list goes on
         return not prev.has_dest

@@ -66,10 +66,19 @@ def _share_head(refs: list[Ref]) -> list[Ref]:
     return out
 
 
+_NEGATABLE = frozenset({"COLOR", "TAG", "CAT", "SYM", "SHAPE", "DET", "AUX", "GLUE"})
+
+
 def _split_or(toks: list[Token]) -> list[list[Token]]:
+    """'the apple or the pear': alternatives. Not after a negation: 'the block that isn't red
+    or blue' is one description, neither red nor blue."""
     parts: list[list[Token]] = [[]]
+    negated = False
     for t in toks:
-        if t.is_("CONJ", "or"):
+        negated = t.kind == "NEG" or (negated and (t.kind in _NEGATABLE or t.is_("CONJ", "or")))
+        if t.is_("CONJ", "or") and negated:
+            parts[-1].append(t)
+        elif t.is_("CONJ", "or"):
             t.used = True
             parts.append([])
         elif t.text == "either":
@@ -97,7 +106,8 @@ def _words(toks: list[Token]) -> str:
 def _names_anything(acc: Acc) -> bool:
     return bool(
         acc.names or acc.categories or acc.generic or acc.colors or acc.tags or acc.rest
-        or acc.pronoun or acc.not_tags or acc.not_categories or acc.symmetric is not None
+        or acc.pronoun or acc.not_tags or acc.not_categories or acc.not_colors
+        or acc.symmetric is not None
         or acc.sides is not None or acc.superlative or acc.letter_before or acc.letter_after
     )  # fmt: skip
 
@@ -160,6 +170,7 @@ def _ref(acc: Acc, toks: list[Token]) -> Ref:
         tags=tuple(acc.tags),
         not_tags=tuple(acc.not_tags),
         not_categories=tuple(acc.not_categories),
+        not_colors=tuple(acc.not_colors),
         symmetric=acc.symmetric,
         sides=acc.sides,
         letter_before=acc.letter_before,
@@ -217,8 +228,20 @@ def _step(toks: list[Token], k: int, acc: Acc, pronouns: bool) -> int:
             return len(toks)
     if kind == "QUANT" and nxt is not None and nxt.is_("ORDER", "sided"):
         return _mark(acc, k, 2, toks, sides=t.value)
+    if (
+        kind == "QUANT"
+        and isinstance(t.value, int)
+        and nxt is not None
+        and nxt.text in _SIDES_WORDS
+    ):
+        return _mark(acc, k, 2, toks, sides=t.value)  # 'the block with four sides / corners'
+
     ahead = next((u for u in toks[k + 1 :] if u.kind not in ("DET", "AUX", "GLUE")), None)
-    if kind in ("NEG", "EXCEPT") and ahead is not None and ahead.kind in ("TAG", "CAT", "SYM"):
+    if (
+        kind in ("NEG", "EXCEPT")
+        and ahead is not None
+        and ahead.kind in ("TAG", "CAT", "SYM", "COLOR")
+    ):
         t.used = True
         acc.negate_next = True
         return k + 1
@@ -279,8 +302,12 @@ def _location(toks: list[Token], k: int, acc: Acc) -> int:
 
 def _word(t: Token, toks: list[Token], k: int, acc: Acc, pronouns: bool) -> int:
     negate = acc.negate_next
-    if t.kind not in ("DET", "AUX", "GLUE"):
+    if t.is_("CONJ", "or", "nor") and acc.negated:
+        acc.negate_next = True  # 'not red or blue', 'neither red nor blue': both negated
+    elif t.kind not in ("DET", "AUX", "GLUE"):
         acc.negate_next = False
+    if t.kind in READERS and t.kind not in ("DET", "QUANT"):
+        acc.negated = negate
     nxt = toks[k + 1] if k + 1 < len(toks) else None
     if t.kind == "GEN" and t.text == "one" and nxt is not None and nxt.kind in COUNTED:
         t.used = True  # 'one block', 'one red one'
@@ -302,7 +329,8 @@ def _relative_glue(toks: list[Token], acc: Acc) -> None:
     """'the things you use in the bathroom': inside a description that reads a tag or a
     letter test, the relative clause's glue ('you use in the') is accounted for."""
     if not (acc.tags or acc.not_tags or acc.letter_before or acc.letter_after
-            or acc.not_categories or acc.symmetric is not None):  # fmt: skip
+            or acc.not_categories or acc.not_colors or acc.symmetric is not None
+            or acc.sides is not None):  # fmt: skip
         return
     for t in toks:
         if not t.used and t.kind in ("REL", "NEG", "GLUE", "AUX", "UNSUP"):

@@ -1,0 +1,137 @@
+"""The rules brain on everyday phrasings, on hand-built scenes: what it moves, where to, and
+what it leaves alone. Each case is a kind of sentence, not one sentence: negated attributes,
+exceptions that name the destination, subjects that stay, 'there' after a move not wanted,
+tags said as nouns, what a tool is for, counted sides, the letter after another, 'on it' for
+an object just named, and a count per destination."""
+
+from __future__ import annotations
+
+import pytest
+
+from pfea_cli.agent.rules import RulesBrain
+from pfea_cli.knowledge.catalog import get
+from pfea_cli.messages import ObjectView, Observation
+
+
+def view(name: str, x: float, y: float) -> ObjectView:
+    e = get(name)
+    sx, sy = e.footprint_m
+    sz = 0.04
+    return ObjectView(
+        name, e.label, e.category, e.color, (x, y, sz / 2), (x - sx / 2, y - sy / 2, 0.0),
+        (x + sx / 2, y + sy / 2, sz), attributes=e.attributes(),
+    )  # fmt: skip
+
+
+def scene(*names: str) -> Observation:
+    """The objects in a row, 15 cm apart, left to right as listed."""
+    return Observation(tuple(view(n, 0.5, -0.45 + 0.15 * k) for k, n in enumerate(names)))
+
+
+BLOCKS = scene("red_block", "green_block", "blue_block", "red_bowl", "green_bowl", "blue_bowl")
+FRUIT = scene("apple", "banana", "orange", "pear", "plate", "cup")
+PLATES = scene("apple", "lemon", "strawberry", "orange", "red_plate", "white_plate")
+SNACKS = scene("chips", "chocolate_bar", "cookie", "chewing_gum", "box")
+LETTERS = scene("letter_a", "letter_f", "letter_h", "letter_p", "box")
+CORNERS = scene("triangle_block", "square_block", "pentagon_block", "hexagon_block")
+TOOLS = scene("hammer", "screwdriver", "wrench", "pliers", "box")
+
+
+def moves(text: str, obs: Observation) -> list[tuple[str, ...]]:
+    plan = RulesBrain().plan(text, obs)
+    assert plan.steps, plan.message
+    return [tuple(s.args) for s in plan.steps]
+
+
+@pytest.mark.parametrize(
+    "text, obs, expected",
+    [
+        ("put the block that isn't red or blue in the red bowl", BLOCKS,
+         [("green block", "red bowl")]),
+        ("put the block that is neither red nor green in the red bowl", BLOCKS,
+         [("blue block", "red bowl")]),
+        ("put the strawberry on the plate that isn't red", PLATES,
+         [("strawberry", "white plate")]),
+        ("put the red block in the bowl that is not red or green", BLOCKS,
+         [("red block", "blue bowl")]),
+    ],
+)  # fmt: skip
+def test_a_negated_colour_excludes_it(text, obs, expected) -> None:
+    assert moves(text, obs) == expected
+
+
+def test_an_exception_list_that_names_the_destination_drops_all_of_it() -> None:
+    moved = moves("put everything except the cup and the plate on the plate", FRUIT)
+    assert sorted(m[0] for m in moved) == ["apple", "banana", "orange", "pear"]
+    assert {m[1] for m in moved} == {"plate"}
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "the banana goes on the plate and the pear stays put",
+        "put the banana on the plate; the pear should stay where it is",
+        "put the banana on the plate but the pear remains where it is",
+        "put the banana on the plate, keep your hands off the pear",
+    ],
+)
+def test_a_subject_that_stays_is_kept(text) -> None:
+    plan = RulesBrain().plan(text, FRUIT)
+    assert [tuple(s.args) for s in plan.steps] == [("banana", "plate")]
+    unmoved = [g for g in plan.goal if g["pred"] == "unmoved"]
+    assert any("pear" in g["objects"] for g in unmoved), plan.goal
+
+
+def test_two_subjects_that_stay_are_not_moved() -> None:
+    tools = scene("hammer", "screwdriver", "cup", "banana", "box")
+    moved = moves("put the tools in the box, the cup and the banana stay", tools)
+    assert sorted(m[0] for m in moved) == ["hammer", "screwdriver"]
+
+
+def test_there_after_a_move_not_wanted_is_its_destination() -> None:
+    assert moves("dont put the banana on the plate, put the pear there", FRUIT) == [
+        ("pear", "plate")
+    ]
+
+
+def test_a_tag_said_as_a_noun_means_all_of_them() -> None:
+    moved = moves("put the sweets in the box but not the gum", SNACKS)
+    assert sorted(m[0] for m in moved) == ["chocolate bar", "cookie"]  # not the salty chips
+    candy = moves("put the candy in the box", SNACKS)
+    assert sorted(m[0] for m in candy) == ["chewing gum", "chocolate bar", "cookie"]
+
+
+def test_what_a_tool_is_for_in_any_verb_form() -> None:
+    for text in ("put the thing for turning screws in the box",
+                 "put the thing you turn screws with in the box"):  # fmt: skip
+        assert moves(text, TOOLS) == [("screwdriver", "box")]
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [("put the block with four sides on the hexagon", ("square block", "hexagon block")),
+     ("put the block with three corners on the square", ("triangle block", "square block"))],
+)  # fmt: skip
+def test_counted_sides_or_corners(text, expected) -> None:
+    assert moves(text, CORNERS) == [expected]
+
+
+def test_the_letter_after_another_is_the_next_one_on_the_table() -> None:
+    assert moves("put the letter that comes after G in the box", LETTERS) == [
+        ("letter H block", "box")
+    ]
+    assert moves("put the letter before H in the box", LETTERS) == [("letter F block", "box")]
+    assert len(moves("put the letters after B in the box", LETTERS)) == 3
+
+
+def test_on_it_is_the_object_the_description_measured_from() -> None:
+    assert moves("put the fruit that is furthest from the plate on it", FRUIT) == [
+        ("apple", "plate")
+    ]
+
+
+def test_a_count_per_destination_after_a_comma() -> None:
+    for text in ("put the fruits on the plates, two on each",
+                 "put the fruit on the plates, two on each plate"):  # fmt: skip
+        moved = moves(text, PLATES)
+        assert sorted(m[1] for m in moved) == ["red plate"] * 2 + ["white plate"] * 2
