@@ -71,6 +71,9 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     lead = next((t for t in toks if not t.function), None)
     if lead is not None and lead.text == "but" and any(t.kind == "VERB" for t in toks):
         lead.used = True  # '..., but leave the cup where it is'
+    if lead is not None and lead.text in _FIRST and lead is toks[0] and len(toks) > 1:
+        if toks[1].kind in ("DET", "NAME", "CAT", "VERB", "LETTER", "COLOR"):
+            lead.used = True  # 'first the banana on the plate, then ...'
     toks = keeping.corrected(toks)
     refusals.non_command(toks)
     but = keeping.but_stays(toks)
@@ -238,7 +241,8 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
             return Place(objects, relation, anchor, text=" ".join(t.text for t in toks))
         if alternatives is not None:
             return Place(objects, "in", alternatives, text=" ".join(t.text for t in toks))
-    there = obj_toks[-1] if obj_toks and obj_toks[-1].text in ("there", "over there") else None
+    after_verb = toks[start:] if verb is not None else obj_toks[-1:]
+    there = next((t for t in after_verb if t.text in ("there", "over there")), None)
     if di is None and there is not None and ctx.dest and ctx.relation:
         there.used = True  # 'don't put the banana on the plate, put the pear there'
         return Place(objects, ctx.relation, ctx.dest, text=" ".join(t.text for t in toks))
@@ -254,6 +258,7 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
     return place
 
 
+_FIRST = frozenset({"first", "firstly", "first of all", "to start", "to begin with", "start with"})
 _IN_IT = frozenset({"in it", "on it", "in them", "on them", "into it", "onto it"})
 
 

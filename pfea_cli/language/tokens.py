@@ -88,11 +88,18 @@ def _single_words() -> dict[str, str]:
 
 def _typo(word: str) -> str | None:
     """The one known word within one edit (a swap counts as one) of an unknown word."""
-    if len(word) < 5 or not word.isalpha():
+    if len(word) < 4 or not word.isalpha():
         return None
+    if len(word) == 4:  # 'aple', 'gren': only a dropped letter, so short words stay strict
+        hits = {w for w in _single_words() if len(w) == 5 and _drops_one(w, word)}
+        return hits.pop() if len(hits) == 1 else None
     hits = {w for w in _single_words() if abs(len(w) - len(word)) <= 1}
     hits = {w for w in hits if OSA.distance(word, w, score_cutoff=1) <= 1}
     return hits.pop() if len(hits) == 1 else None
+
+
+def _drops_one(known: str, written: str) -> bool:
+    return any(known[:k] + known[k + 1 :] == written for k in range(len(known)))
 
 
 def _capital_letters(text: str) -> set[int]:

@@ -135,3 +135,20 @@ def test_a_count_per_destination_after_a_comma() -> None:
                  "put the fruit on the plates, two on each plate"):  # fmt: skip
         moved = moves(text, PLATES)
         assert sorted(m[1] for m in moved) == ["red plate"] * 2 + ["white plate"] * 2
+
+
+def test_short_typos_that_drop_one_letter() -> None:
+    assert moves("put the aple on the plat", FRUIT) == [("apple", "plate")]
+    assert moves("put the gren block in the red bowl", BLOCKS) == [("green block", "red bowl")]
+    plan = RulesBrain().plan("put the bana on the plate", FRUIT)  # two letters short: asked
+    assert not plan.steps and "'bana'" in plan.message
+
+
+def test_a_sequence_without_verbs_and_there_too() -> None:
+    moved = moves("first the banana on the plate, then the pear, and finally the apple next "
+                  "to the cup", FRUIT)  # fmt: skip
+    assert moved[0] == ("banana", "plate") and moved[-1] == ("apple", "cup", "")
+    tools = scene("hammer", "screwdriver", "wrench", "cup", "box")
+    moved = moves("I need the hammer and the wrench in the box, and the screwdriver can go "
+                  "there too, but don't touch the cup", tools)  # fmt: skip
+    assert sorted(m[0] for m in moved) == ["hammer", "screwdriver", "wrench"]
