@@ -16,22 +16,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pfea_cli.config_sim import GuiSettings, RecordSettings, SimSettings
+
 
 class ConfigError(ValueError):
     """A config file is unreadable or names a key pfea does not know."""
-
-
-@dataclass(frozen=True)
-class SimSettings:
-    gui: bool = False
-    """Open the PyBullet window instead of DIRECT mode."""
-    time_step_s: float = 1.0 / 240.0
-    """Physics step, seconds."""
-    solver_iterations: int = 50
-    settle_steps: int = 120
-    """Steps to let objects come to rest after a scene is built or an object is released."""
-    grasp_assist: bool = True
-    """After friction closes on an object, hold it with a fixed constraint (see sim/gripper.py)."""
 
 
 @dataclass(frozen=True)
@@ -334,6 +323,8 @@ class Config:
     tts: TtsSettings = field(default_factory=TtsSettings)
     daemon: DaemonSettings = field(default_factory=DaemonSettings)
     bench: BenchSettings = field(default_factory=BenchSettings)
+    gui: GuiSettings = field(default_factory=GuiSettings)
+    record: RecordSettings = field(default_factory=RecordSettings)
 
 
 def _coerce(value: Any, hint: Any, where: str) -> Any:

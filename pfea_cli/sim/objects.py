@@ -18,6 +18,21 @@ from pfea_cli.knowledge.catalog import Entry
 # resting contacts with the table cost nothing per step (dynamic ones made stepping ~5x slower).
 MASS_KG = {"bowl": 0.0, "tray": 0.0, "plate": 0.0}
 DEFAULT_MASS_KG = 0.08
+TABLE_RGB = (0.78, 0.72, 0.62)
+TABLE_HALF_M = (0.7, 0.9, 0.05)
+TABLE_CENTRE = (0.4, 0.0, -0.05)
+"""The table's top is the plane z = 0; the robot stands on it at the origin."""
+
+
+def build_table(cid: int) -> int:
+    """The table (static), in the physics world and in the viewers that mirror it."""
+    col = p.createCollisionShape(p.GEOM_BOX, halfExtents=TABLE_HALF_M, physicsClientId=cid)
+    vis = p.createVisualShape(
+        p.GEOM_BOX, halfExtents=TABLE_HALF_M, rgbaColor=(*TABLE_RGB, 1), physicsClientId=cid
+    )
+    table = p.createMultiBody(0, col, vis, basePosition=TABLE_CENTRE, physicsClientId=cid)
+    p.changeDynamics(table, -1, lateralFriction=0.8, physicsClientId=cid)
+    return table
 
 
 def _rgba(entry: Entry) -> list[float]:

@@ -14,6 +14,8 @@ import re
 import tempfile
 from pathlib import Path
 
+from pfea_cli.sim.mesh_colours import coloured_visuals
+
 TCP_OFFSET_M = 0.155
 """Distance along the tool axis from the gripper's base to the point between the finger pads."""
 
@@ -70,8 +72,9 @@ def _prefix(body: str, prefix: str) -> str:
     return body
 
 
-def combined_urdf() -> Path:
-    """Write (once per content) and return the path of the combined UR5e + 2F-85 URDF."""
+def combined_urdf(coloured: bool = False) -> Path:
+    """Write (once per content) and return the path of the combined UR5e + 2F-85 URDF;
+    `coloured`: with one visual per mesh material (sim/mesh_colours.py), for the viewers."""
     from airo_models import get_urdf_path
 
     arm_path = Path(get_urdf_path("ur5e"))
@@ -94,11 +97,13 @@ def combined_urdf() -> Path:
 """
     arm, grip = _add_inertials(arm), _add_inertials(grip)
     text = f'<?xml version="1.0" ?>\n<robot name="ur5e_robotiq_2f_85">\n{arm}\n{grip}\n{mount}</robot>\n'  # noqa: E501
-    digest = hashlib.sha256(text.encode()).hexdigest()[:12]
     out_dir = Path(os.environ.get("PFEA_CACHE", Path(tempfile.gettempdir()) / "pfea-cache"))
     out_dir.mkdir(parents=True, exist_ok=True)
-    out = out_dir / f"ur5e_robotiq_2f_85_{digest}.urdf"
+    digest = hashlib.sha256(text.encode()).hexdigest()[:12]
+    out = out_dir / f"ur5e_robotiq_2f_85_{digest}{'_coloured' if coloured else ''}.urdf"
     if not out.exists():
+        if coloured:
+            text = coloured_visuals(text, out_dir / "meshes")
         tmp = out.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(text)
         tmp.replace(out)

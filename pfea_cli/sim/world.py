@@ -8,7 +8,9 @@ from __future__ import annotations
 import logging
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import pybullet as p
@@ -18,11 +20,19 @@ from pfea_cli.knowledge.catalog import Entry
 from pfea_cli.messages import ObjectView
 from pfea_cli.perception.camera import CameraModel
 from pfea_cli.sim import objects
+from pfea_cli.sim.mirror import Mirror, State, movable_joints, read_state
 from pfea_cli.sim.sim_arm import SimArm
+from pfea_cli.sim.viewer import GuiViewer
 
 log = logging.getLogger(__name__)
 
-TABLE_RGB = (0.78, 0.72, 0.62)
+
+class View(Protocol):
+    """Something that shows the world: told of every object added or removed."""
+
+    def add(self, entry: Entry, x: float, y: float, yaw: float, source_body: int) -> None: ...
+    def remove(self, source_body: int) -> None: ...
+    def close(self) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -58,29 +68,25 @@ class World:
     def __init__(self, cfg: Config, gui: bool | None = None) -> None:
         self.cfg = cfg
         use_gui = cfg.sim.gui if gui is None else gui
-        self.cid = p.connect(p.GUI if use_gui else p.DIRECT)
-        if self.cid < 0:
-            raise RuntimeError("PyBullet could not open a window; run without --gui")
+        # Physics always runs in DIRECT mode; --gui shows it in a mirror window (sim/viewer.py).
+        self.cid = p.connect(p.DIRECT)
         self.gui = use_gui
         p.setGravity(0, 0, -9.81, physicsClientId=self.cid)
         p.setTimeStep(cfg.sim.time_step_s, physicsClientId=self.cid)
         p.setPhysicsEngineParameter(
             numSolverIterations=cfg.sim.solver_iterations, physicsClientId=self.cid
         )
-        # The table: its top is the plane z = 0, the robot stands on it at the origin.
-        half = (0.7, 0.9, 0.05)
-        top_col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=self.cid)
-        top_vis = p.createVisualShape(
-            p.GEOM_BOX, halfExtents=half, rgbaColor=(*TABLE_RGB, 1), physicsClientId=self.cid
-        )
-        self.table = p.createMultiBody(
-            0, top_col, top_vis, basePosition=(0.4, 0, -0.05), physicsClientId=self.cid
-        )
-        p.changeDynamics(self.table, -1, lateralFriction=0.8, physicsClientId=self.cid)
+        self.table = objects.build_table(self.cid)
         self.steps = 0
         self._frame: tuple[int, Frame] | None = None
         self.render_s = 0.0
         self.renders = 0
+        self.watchers: list[Callable[[int], None]] = []
+        """Called with the step count after every physics step (the viewer, a recorder)."""
+        self.views: list[View] = []
+        """What shows this world (a mirror, the window): objects added here are added there."""
+        self.caption = ""
+        """The line a viewer or video shows: what the agent is doing now."""
         self.arm = SimArm(self.cid, cfg.arm, cfg.sim, self.step)
         self.arm.reset_home()
         self.camera = CameraModel.from_settings(cfg.camera)
@@ -89,10 +95,18 @@ class World:
         self.fixtures: dict[str, int] = {}
         """Furniture such as a desk mat: rendered, collides, but not an object of the scene."""
         self.fixture_entries: dict[str, Entry] = {}
+        self._arm_joints = movable_joints(self.arm.body, self.cid)
+        self.viewer: GuiViewer | None = None
+        if use_gui:
+            self.viewer = GuiViewer(self)
+            self.views.append(self.viewer)
 
     # --- lifecycle ---
 
     def close(self) -> None:
+        for view in self.views:
+            view.close()
+        self.views, self.watchers, self.viewer = [], [], None
         if self.cid >= 0:
             self.arm.disconnect()
             p.disconnect(self.cid)
@@ -109,8 +123,8 @@ class World:
     def step(self) -> None:
         p.stepSimulation(physicsClientId=self.cid)
         self.steps += 1
-        if self.gui:
-            time.sleep(self.cfg.sim.time_step_s)
+        for watch in self.watchers:
+            watch(self.steps)
 
     def settle(self, steps: int | None = None) -> None:
         for _ in range(self.cfg.sim.settle_steps if steps is None else steps):
@@ -118,6 +132,8 @@ class World:
 
     def add(self, entry: Entry, x: float, y: float, yaw: float) -> int:
         body = objects.build(self.cid, entry, x, y, yaw)
+        for view in self.views:
+            view.add(entry, x, y, yaw, body)
         if entry.fixture:
             self.fixtures[entry.name] = body
             self.fixture_entries[entry.name] = entry
@@ -127,7 +143,10 @@ class World:
         return body
 
     def remove(self, name: str) -> None:
-        p.removeBody(self.bodies.pop(name), physicsClientId=self.cid)
+        body = self.bodies.pop(name)
+        for view in self.views:
+            view.remove(body)
+        p.removeBody(body, physicsClientId=self.cid)
         self.entries.pop(name)
 
     def push(self, name: str, dx: float, dy: float, dz: float = 0.0) -> None:
@@ -190,6 +209,30 @@ class World:
                 )
             )
         return tuple(views)
+
+    def state(self) -> State:
+        """Where the arm and every object (furniture too) are now, for the views."""
+        bodies = [*self.fixtures.values(), *self.bodies.values()]
+        return read_state(self.cid, self.arm.body, self._arm_joints, bodies)
+
+    def placed(self) -> list[tuple[Entry, float, float, float, int]]:
+        """(entry, x, y, yaw, body) of everything added, for a view that starts late."""
+        out = []
+        for name, body in {**self.fixtures, **self.bodies}.items():
+            entry = self.entries.get(name) or self.fixture_entries[name]
+            pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=self.cid)
+            out.append((entry, pos[0], pos[1], p.getEulerFromQuaternion(orn)[2], body))
+        return out
+
+    def mirror(self) -> Mirror:
+        """A DIRECT client showing this world (the arm in its own colours); pose it with
+        `mirror.pose(world.state())`."""
+        mirror = Mirror(p.DIRECT)
+        for entry, x, y, yaw, body in self.placed():
+            mirror.add(entry, x, y, yaw, body)
+        mirror.pose(self.state())
+        self.views.append(mirror)
+        return mirror
 
     def name_of_body(self) -> dict[int, str]:
         return {b: n for n, b in self.bodies.items()}
