@@ -56,6 +56,9 @@ class RecordSettings:
     table, with the arm in its own colours) or 'both' side by side."""
     hold_s: float = 1.0
     """The last frame, with the outcome, stays on screen this long."""
+    format: str = "mp4"
+    """Container of the bench's videos: 'mp4' (MPEG-4 part 2: VLC, mpv, most players),
+    'webm' (VP8: plays in browsers), 'avi' (Motion JPEG) or 'gif'."""
     bench: str = "none"
     """What `pfea bench` records: 'none', 'failures' (a video of each failed episode, linked
     from report.md next to its replay command) or 'all'."""

@@ -132,6 +132,8 @@ class AgentLoop:
         self.near_miss_max_ratio = near_miss_max_ratio
         self.ask = ask
         """Puts a question to the user; their answer, or None (timeout, nobody) to cancel."""
+        self.progress: Report | None = None
+        """Told 'Step i of n: <step>' as each step starts (a window's or video's caption)."""
         self.stopped = False
 
     def _timed(self, result: RunResult, stage: str, fn: Callable[[], Any]) -> Any:
@@ -294,6 +296,8 @@ class AgentLoop:
         for i, step in enumerate(attempt.plan.steps):
             if self.stopped:
                 return
+            if self.progress is not None:
+                self.progress(f"Step {i + 1} of {n}: {step.text}")
             try:
                 program: Program = self._think(
                     result, "convert", lambda b: b.convert(step, i, obs, feedback)

@@ -9,6 +9,7 @@ import zlib
 from typing import Any
 
 from pfea_cli.agent.loop import AgentLoop, Ask, RunResult
+from pfea_cli.bench import videos
 from pfea_cli.bench.agents import BlindRulesBrain, DirectConverterBrain
 from pfea_cli.bench.scoring import judge
 from pfea_cli.config import Config
@@ -148,6 +149,7 @@ def run_episode(
         with make_rig(cfg, task.scene, seed, replace=task.replace) as rig:
             initial = rig.truth()
             loop = make_agent_loop(agent, cfg, rig, brain, ask=ask)
+            film = videos.film(cfg, rig.world, loop, record)
             result = loop.run(task.instruction)
             final = rig.truth()
             outcome = judge(task, result.success, result.message, questions, initial, final)
@@ -168,6 +170,8 @@ def run_episode(
                 physics_steps=rig.world.steps,
                 assists=rig.world.arm.gripper.assists,
             )
+            if film is not None:
+                film.finish()
     except Exception as exc:  # a crash is a failed trial with its error, never the end of the run
         record["error"] = f"{type(exc).__name__}: {exc}"
         record["traceback"] = traceback.format_exc(limit=5)

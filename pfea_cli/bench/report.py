@@ -189,9 +189,10 @@ def _failures(records: list[dict[str, Any]], tasks: list[Task]) -> list[str]:
         replay = ""
         if task is not None and r["agent"] == "pfea":
             replay = f" — replay: `pfea run --task {task.id} --seed {r['seed']} {shlex.quote(task.instruction)}`"  # noqa: E501
+        video = f" — video: [{r['video']}]({r['video']})" if r.get("video") else ""
         lines.append(
             f"- {r['agent']} {r['task']} trial {r['trial']} (seed {r['seed']}): "
-            f"{why}{said}{asked}{replay}"
+            f"{why}{said}{asked}{replay}{video}"
         )
     return lines
 

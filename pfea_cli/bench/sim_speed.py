@@ -1,7 +1,9 @@
-"""How fast the simulator runs one pick-and-place in DIRECT mode (what `pfea sim-bench` shows)."""
+"""How fast the simulator runs one pick-and-place in DIRECT mode, and with the `--gui` window
+(what `pfea sim-bench [--gui]` shows)."""
 
 from __future__ import annotations
 
+import os
 import statistics
 import time
 from typing import Any
@@ -25,10 +27,12 @@ def pick_place_call(scene: int) -> tuple[str, ...]:
     raise SimSpeedError(f"no paper task in scene {scene} has a pick-and-place; try --scene 3")
 
 
-def time_trial(cfg: config_mod.Config, scene: int, seed: int, call: tuple[str, ...]) -> dict:
+def time_trial(
+    cfg: config_mod.Config, scene: int, seed: int, call: tuple[str, ...], gui: bool = False
+) -> dict:
     """Build `scene` with layout `seed`, run `call` once; wall time, physics steps, renders."""
     t0 = time.perf_counter()
-    rig = make_rig(cfg, scene, seed)
+    rig = make_rig(cfg, scene, seed, gui=gui)
     with rig:
         build_s = time.perf_counter() - t0
         w = rig.world
@@ -50,13 +54,16 @@ def time_trial(cfg: config_mod.Config, scene: int, seed: int, call: tuple[str, .
         }
 
 
-def sim_speed(cfg: config_mod.Config, scene: int, seed: int, trials: int) -> dict[str, Any]:
-    """Time `trials` pick-and-places (seeds seed, seed+1, ...) with the window off."""
+def sim_speed(
+    cfg: config_mod.Config, scene: int, seed: int, trials: int, gui: bool = False
+) -> dict[str, Any]:
+    """Time `trials` pick-and-places (seeds seed, seed+1, ...) with the window off; with `gui`,
+    the same ones again with the window open (paced by `[gui] pace`) under "gui"."""
     cfg = config_mod.replace(cfg, "sim", gui=False)
     call = pick_place_call(scene)
     rows = [time_trial(cfg, scene, seed + k, call) for k in range(trials)]
     walls = [r["wall_s"] for r in rows]
-    return {
+    out: dict[str, Any] = {
         "scene": scene,
         "call": list(call),
         "trials": rows,
@@ -64,3 +71,15 @@ def sim_speed(cfg: config_mod.Config, scene: int, seed: int, trials: int) -> dic
         "max_wall_s": max(walls),
         "ok": sum(r["ok"] for r in rows),
     }
+    if gui:
+        gui_rows = [time_trial(cfg, scene, seed + k, call, gui=True) for k in range(trials)]
+        gui_mean = statistics.fmean(r["wall_s"] for r in gui_rows)
+        out["gui"] = {
+            "pace": cfg.gui.pace,
+            "trials": gui_rows,
+            "mean_wall_s": gui_mean,
+            "x_direct": gui_mean / out["mean_wall_s"],
+            "ok": sum(r["ok"] for r in gui_rows),
+        }
+    out["load_average"] = list(os.getloadavg())
+    return out

@@ -50,6 +50,14 @@ Calibration = Annotated[
         help=f"real arm: extrinsics JSON ({default('camera', 'extrinsics_file')})",
     ),
 ]
+Record = Annotated[
+    Text,
+    typer.Option(
+        "--record",
+        help="write a video of the episode to FILE (.mp4, .webm, .avi or .gif; views and rate "
+        f"from [record]: {default('record', 'view')})",
+    ),
+]
 DryRun = Annotated[
     bool,
     typer.Option(
@@ -76,6 +84,7 @@ def run(
     frames: Frames = None,
     calibration: Calibration = None,
     dry_run: DryRun = False,
+    record: Record = None,
 ) -> None:
     """Carry out INSTRUCTION in a simulated scene; exit 0 when the goal holds, 1 when not."""
     with quiet_stdout():
@@ -106,16 +115,34 @@ def run(
     except OpenError as exc:
         raise UserError(str(exc), usage=cfg.arm.kind == "sim") from None
     with session:
+        recorder = _start_recording(session, record)
         if not as_json:
             _print_header(_where(cfg, scene, seed, rehearse), session.brain.name, instruction)
-        result = session.run(instruction, ask=_asker(yes, as_json))
+        try:
+            result = session.run(instruction, ask=_asker(yes, as_json))
+        finally:
+            video = recorder.save() if recorder is not None else None
         problems = session.true_goal_problems(instruction)
+    if video is not None and not as_json:
+        console.print(f"video: {escape(str(video))} ({recorder.frames} frames)", highlight=False)
     ok = result.success and not problems
     if as_json:
         _print_json(result, scene, seed, problems, ok)
     else:
         _print_text(result, problems, ok)
     raise typer.Exit(0 if ok else 1)
+
+
+def _start_recording(session: Any, path: str | None) -> Any:
+    """The session's recorder for `--record PATH` (None without it); its errors are one line."""
+    if not path:
+        return None
+    from pfea_cli.rigs.session import SessionError
+
+    try:
+        return session.record(path)
+    except SessionError as exc:
+        raise UserError(str(exc), usage=True) from None
 
 
 def _run_config(

@@ -44,6 +44,14 @@ Perception = Annotated[
     str | None,
     typer.Option("--perception", help=f"detector engine ({default('perception', 'engine')})"),
 ]
+Record = Annotated[
+    str | None,
+    typer.Option(
+        "--record",
+        help="none | failures | all: a video of each failed (or every) episode in OUT/videos, "
+        f"linked from report.md ({default('record', 'bench')})",
+    ),
+]
 Out = Annotated[
     str | None, typer.Option("--out", help=f"output directory ({default('bench', 'out_dir')})")
 ]
@@ -60,6 +68,7 @@ def bench(
     only: Only = None,
     perception: Perception = None,
     out: Out = None,
+    record: Record = None,
 ) -> None:
     """Run tasks x trials x agents and write report.md, trials.json and success.png."""
     from pfea_cli.bench import report
@@ -69,6 +78,7 @@ def bench(
     cfg = cli_common.load_config()
     if perception:
         cfg = config_mod.replace(cfg, "perception", engine=perception)
+    cfg = _video_config(cfg, record, out)
     try:
         task_list = choose_tasks(suite, tasks_file, only)
         agent_list = parse_agents(agents)
@@ -78,15 +88,29 @@ def bench(
     n_workers = cfg.bench.workers if workers is None else workers
     records, wall = _run_with_progress(cfg, jobs, n_workers)
     command = "pfea " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-    paths = report.write(
-        Path(out or cfg.bench.out_dir), records, task_list, agent_list, wall, command
-    )
+    paths = report.write(Path(cfg.bench.out_dir), records, task_list, agent_list, wall, command)
     rate = 60 * len(records) / max(wall, 1e-9)
     console.print(f"{len(records)} episodes in {wall:.0f} s ({rate:.1f} episodes/min)")
     for line in report.summary_lines(records, task_list, agent_list):
         console.print(line, highlight=False)
     for kind, path in paths.items():
         console.print(f"{kind}: {path}", highlight=False)
+
+
+def _video_config(cfg: config_mod.Config, record: str | None, out: str | None) -> config_mod.Config:
+    """`--out` and `--record` in the config the workers get (they write the videos)."""
+    from pfea_cli.bench.videos import MODES
+    from pfea_cli.sim.video import FORMATS
+
+    if out:
+        cfg = config_mod.replace(cfg, "bench", out_dir=out)
+    if record:
+        cfg = config_mod.replace(cfg, "record", bench=record)
+    if cfg.record.bench not in MODES:
+        raise UserError(f"unknown --record '{cfg.record.bench}'; use {', '.join(MODES)}", True)
+    if f".{cfg.record.format}" not in FORMATS:
+        raise UserError(f"unknown [record] format '{cfg.record.format}'; use mp4, webm, avi or gif")
+    return cfg
 
 
 def _run_with_progress(

@@ -12,7 +12,18 @@ from typing import Annotated, Any
 import typer
 from rich.markup import escape
 
-from pfea_cli.cli import agent, asr_bench, bench, calibrate, jaka, perception, sim, sim_bench, voice
+from pfea_cli.cli import (
+    agent,
+    asr_bench,
+    bench,
+    calibrate,
+    jaka,
+    perception,
+    sim,
+    sim_bench,
+    snapshot,
+    voice,
+)
 from pfea_cli.cli import common as cli_common
 from pfea_cli.cli import config as config_cli
 
@@ -44,6 +55,7 @@ COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (
     ("jaka-emulator", jaka.jaka_emulator),
     ("bench", bench.bench),
     ("perception-bench", perception.perception_bench),
+    ("snapshot", snapshot.snapshot),
     ("calibrate", calibrate.calibrate),
 )
 """Every `pfea` command: its name and the function that runs it, in `pfea --help` order."""

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import json
+import os
 from typing import Annotated, Any
 
 import typer
 from rich.markup import escape
 from rich.table import Table
 
+from pfea_cli import config as config_mod
 from pfea_cli.cli import common as cli_common
-from pfea_cli.cli.common import JsonFlag, UserError, console
+from pfea_cli.cli.common import JsonFlag, UserError, console, default
 
 COLUMNS = (
     "seed",
@@ -35,17 +37,30 @@ def sim_bench(
     trials: Annotated[
         int, typer.Option("--trials", min=1, help="how many pick-and-places to time")
     ] = 3,
+    gui: Annotated[
+        bool, typer.Option("--gui", help="time the same pick-and-places with the window open too")
+    ] = False,
+    pace: Annotated[
+        float | None,
+        typer.Option(
+            "--pace", help=f"with --gui: sim seconds per second ({default('gui', 'pace')})"
+        ),
+    ] = None,
     as_json: JsonFlag = False,
 ) -> None:
-    """Time one pick-and-place in DIRECT mode: wall time, physics steps, render time."""
+    """Time one pick-and-place in DIRECT mode (and with --gui, with the window): wall time,
+    physics steps, render time."""
     from pfea_cli.bench.sim_speed import SimSpeedError, sim_speed
     from pfea_cli.knowledge.catalog import CatalogError
     from pfea_cli.sim.scenes import SceneError
+    from pfea_cli.sim.viewer import WindowError
 
     cfg = cli_common.load_config()
+    if pace is not None:
+        cfg = config_mod.replace(cfg, "gui", pace=pace)
     try:
-        with cli_common.user_errors(SceneError, CatalogError):
-            summary = sim_speed(cfg, scene, seed, trials)
+        with cli_common.user_errors(SceneError, CatalogError, WindowError):
+            summary = sim_speed(cfg, scene, seed, trials, gui)
     except SimSpeedError as exc:
         raise UserError(str(exc), usage=True) from None
     if as_json:
@@ -56,11 +71,32 @@ def sim_bench(
 
 def _render(summary: dict[str, Any], trials: int) -> None:
     call = summary["call"]
-    title = f"scene {summary['scene']}: {call[0]}({', '.join(map(repr, call[1:]))}), DIRECT mode"
+    what = f"scene {summary['scene']}: {call[0]}({', '.join(map(repr, call[1:]))})"
+    _table(f"{what}, DIRECT mode", summary["trials"])
+    console.print(
+        f"wall time per pick-and-place: mean {summary['mean_wall_s']:.3f} s, "
+        f"max {summary['max_wall_s']:.3f} s over {trials} trial(s); "
+        f"{summary['ok']}/{trials} succeeded"
+    )
+    gui = summary.get("gui")
+    if gui:
+        _table(f"{what}, --gui window, pace {gui['pace']:g}", gui["trials"])
+        console.print(
+            f"with the window: mean {gui['mean_wall_s']:.3f} s, {gui['x_direct']:.2f}x DIRECT; "
+            f"{gui['ok']}/{trials} succeeded"
+        )
+    load = ", ".join(f"{v:.1f}" for v in summary["load_average"])
+    console.print(f"load average {load} on {os.cpu_count()} cores")
+    for r in summary["trials"] + (gui["trials"] if gui else []):
+        if not r["ok"]:
+            console.print(f"[red]seed {r['seed']} failed:[/red] {escape(r['message'])}")
+
+
+def _table(title: str, rows: list[dict[str, Any]]) -> None:
     table = Table(title=escape(title))
     for col in COLUMNS:
         table.add_column(col, justify="right")
-    for r in summary["trials"]:
+    for r in rows:
         table.add_row(
             str(r["seed"]),
             "yes" if r["ok"] else "[red]no[/red]",
@@ -73,11 +109,3 @@ def _render(summary: dict[str, Any], trials: int) -> None:
             f"{r['build_s']:.2f}",
         )
     console.print(table)
-    console.print(
-        f"wall time per pick-and-place: mean {summary['mean_wall_s']:.3f} s, "
-        f"max {summary['max_wall_s']:.3f} s over {trials} trial(s); "
-        f"{summary['ok']}/{trials} succeeded"
-    )
-    for r in summary["trials"]:
-        if not r["ok"]:
-            console.print(f"[red]seed {r['seed']} failed:[/red] {escape(r['message'])}")

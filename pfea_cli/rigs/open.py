@@ -34,6 +34,7 @@ def open_session(
     `frames` (a directory of published frames) or a RealSense, and rehearses every program in a
     simulated twin first when `dry_run` or `[arm] require_dry_run` says so."""
     from pfea_cli.sim.scenes import SceneError
+    from pfea_cli.sim.viewer import WindowError
 
     if cfg.arm.kind not in ARMS:
         raise OpenError(f"unknown arm '{cfg.arm.kind}'; use one of: {', '.join(ARMS)} ([arm] kind)")
@@ -57,7 +58,7 @@ def open_session(
             rig=rig,
             dry_run=rig is not None and (dry_run or cfg.arm.require_dry_run),
         )
-    except (SessionError, SceneError) as exc:
+    except (SessionError, SceneError, WindowError) as exc:
         if rig is not None:
             rig.close()
         raise OpenError(str(exc)) from None

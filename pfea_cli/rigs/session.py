@@ -13,6 +13,7 @@ from pfea_cli.agent.rules import RulesBrain
 from pfea_cli.config import Config
 from pfea_cli.messages import Observation
 from pfea_cli.rigs.sim_rig import Rig, make_rig
+from pfea_cli.sim.recorder import Recorder, RecordError
 from pfea_cli.sim.tasks import Task, find_task
 
 log = logging.getLogger(__name__)
@@ -71,6 +72,8 @@ class AgentSession:
             cfg, scene, seed, replace=task.replace if task else None, gui=gui
         )
         self._report = report or (lambda line: None)
+        self.world = self.rig.world if isinstance(self.rig, Rig) else None
+        """The simulated world (None on a real arm): its caption shows what pfea is doing."""
         self.initial = self.rig.truth() if isinstance(self.rig, Rig) else None
         """The simulated scene's true starting state (for `unmoved` and 'the leftmost ...')."""
         self.loop = AgentLoop(
@@ -78,16 +81,35 @@ class AgentSession:
             self.rig.skills,
             self.rig.detector,
             cfg.agent.max_attempts,
-            report=lambda line: self._report(line),
+            report=self._reported,
             fallback=fallback,
             near_miss_max_ratio=cfg.agent.near_miss_max_ratio,
         )
+        self.loop.progress = self._caption
         self._seen: tuple[float, Observation] | None = None
         self.gate = None
         if dry_run:
             from pfea_cli.rigs.dry_run import DryRun
 
             self.gate = DryRun(cfg, self.brain, self.rig, lambda line: self._report(line), fallback)
+
+    def _reported(self, line: str) -> None:
+        self._caption(line)
+        self._report(line)
+
+    def _caption(self, line: str) -> None:
+        if self.world is not None:
+            self.world.caption = line
+
+    def record(self, path: str) -> Recorder:
+        """Start a video of what happens next in the simulated world (sim/recorder.py); the
+        recorder's save() writes the file."""
+        if self.world is None:
+            raise SessionError("--record films the simulated world; the real arm has no video")
+        try:
+            return Recorder(self.world, path, self.cfg.record)
+        except RecordError as exc:
+            raise SessionError(str(exc)) from None
 
     def run(self, instruction: str, ask: Callable[[str], str | None] | None = None) -> RunResult:
         """`ask` puts a question to the user (ambiguity) and returns the answer, or None."""

@@ -52,7 +52,8 @@ def read_state(cid: int, arm: int, joints: list[int], bodies: list[int]) -> Stat
 
 class Mirror:
     def __init__(self, mode: int = p.DIRECT, options: str = "") -> None:
-        self.cid = p.connect(mode, options=options)
+        # Options make PyBullet print its argv on stdout: pass them only to a window.
+        self.cid = p.connect(mode, options=options) if options else p.connect(mode)
         if self.cid < 0:
             raise RuntimeError("PyBullet could not open a window; run without --gui")
         self.mode = mode

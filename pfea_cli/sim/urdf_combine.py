@@ -14,7 +14,7 @@ import re
 import tempfile
 from pathlib import Path
 
-from pfea_cli.sim.mesh_colours import coloured_visuals
+from pfea_cli.sim.mesh_colours import VERSION, coloured_visuals
 
 TCP_OFFSET_M = 0.155
 """Distance along the tool axis from the gripper's base to the point between the finger pads."""
@@ -100,7 +100,7 @@ def combined_urdf(coloured: bool = False) -> Path:
     out_dir = Path(os.environ.get("PFEA_CACHE", Path(tempfile.gettempdir()) / "pfea-cache"))
     out_dir.mkdir(parents=True, exist_ok=True)
     digest = hashlib.sha256(text.encode()).hexdigest()[:12]
-    out = out_dir / f"ur5e_robotiq_2f_85_{digest}{'_coloured' if coloured else ''}.urdf"
+    out = out_dir / f"ur5e_robotiq_2f_85_{digest}{f'_coloured_{VERSION}' if coloured else ''}.urdf"
     if not out.exists():
         if coloured:
             text = coloured_visuals(text, out_dir / "meshes")

@@ -20,7 +20,7 @@ from pfea_cli.knowledge.catalog import Entry
 from pfea_cli.messages import ObjectView
 from pfea_cli.perception.camera import CameraModel
 from pfea_cli.sim import objects
-from pfea_cli.sim.mirror import Mirror, State, movable_joints, read_state
+from pfea_cli.sim.mirror import State, movable_joints, read_state
 from pfea_cli.sim.sim_arm import SimArm
 from pfea_cli.sim.viewer import GuiViewer
 
@@ -223,16 +223,6 @@ class World:
             pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=self.cid)
             out.append((entry, pos[0], pos[1], p.getEulerFromQuaternion(orn)[2], body))
         return out
-
-    def mirror(self) -> Mirror:
-        """A DIRECT client showing this world (the arm in its own colours); pose it with
-        `mirror.pose(world.state())`."""
-        mirror = Mirror(p.DIRECT)
-        for entry, x, y, yaw, body in self.placed():
-            mirror.add(entry, x, y, yaw, body)
-        mirror.pose(self.state())
-        self.views.append(mirror)
-        return mirror
 
     def name_of_body(self) -> dict[int, str]:
         return {b: n for n, b in self.bodies.items()}
