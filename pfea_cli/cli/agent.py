@@ -118,13 +118,8 @@ def run(
         recorder = _start_recording(session, record)
         if not as_json:
             _print_header(_where(cfg, scene, seed, rehearse), session.brain.name, instruction)
-        try:
-            result = session.run(instruction, ask=_asker(yes, as_json))
-        finally:
-            video = recorder.save() if recorder is not None else None
+        result = _run_recorded(session, instruction, _asker(yes, as_json), recorder, as_json)
         problems = session.true_goal_problems(instruction)
-    if video is not None and not as_json:
-        console.print(f"video: {escape(str(video))} ({recorder.frames} frames)", highlight=False)
     ok = result.success and not problems
     if as_json:
         _print_json(result, scene, seed, problems, ok)
@@ -143,6 +138,19 @@ def _start_recording(session: Any, path: str | None) -> Any:
         return session.record(path)
     except SessionError as exc:
         raise UserError(str(exc), usage=True) from None
+
+
+def _run_recorded(session: Any, instruction: str, ask: Any, recorder: Any, as_json: bool) -> Any:
+    """session.run, and the video written afterwards (also when the run fails)."""
+    try:
+        return session.run(instruction, ask=ask)
+    finally:
+        if recorder is not None:
+            video = recorder.save()
+            if not as_json:
+                console.print(
+                    f"video: {escape(str(video))} ({recorder.frames} frames)", highlight=False
+                )
 
 
 def _run_config(

@@ -80,13 +80,14 @@ def draw_detections(
         cv2.rectangle(out, box[:2], box[2:], colour, 3 if role else 1, cv2.LINE_AA)
         _outline(out, camera, view, colour)
         boxes.append((Box(view.name, view.label, box, role), view, colour))
-    taken = [b.box for b, _, _ in boxes]
+    all_boxes = [b.box for b, _, _ in boxes]
+    labels: list[Rect] = []
     for drawn, view, colour in boxes:
         x, y, z = view.position
         lines = [view.label, f"({x:+.2f}, {y:+.2f}, {z:+.2f}) m"]
         swatch = NAMED_RGB.get(view.color, NAMED_RGB["grey"])
-        others = [t for t in taken if t != drawn.box]
-        taken.append(_tag(out, lines, drawn.box, colour, swatch, others))
+        others = [b for b in all_boxes if b != drawn.box]
+        labels.append(_tag(out, lines, drawn.box, colour, swatch, others, labels))
     return out, [b for b, _, _ in boxes]
 
 
@@ -107,10 +108,17 @@ Rect = tuple[int, int, int, int]
 
 
 def _tag(
-    img: np.ndarray, lines: list[str], box: Rect, colour: tuple, swatch: tuple, avoid: list[Rect]
+    img: np.ndarray,
+    lines: list[str],
+    box: Rect,
+    colour: tuple,
+    swatch: tuple,
+    boxes: list[Rect],
+    labels: list[Rect],
 ) -> Rect:
-    """Label lines in a dark box next to `box` (above, below, right or left), where it covers
-    the least of `avoid`. Returns the rectangle it took."""
+    """Label lines in a dark box next to `box` (above, below, right or left; inside a big one),
+    where it covers the least of the other boxes and labels and sits nearer its own box than
+    any other (so it reads as this object's). Returns the rectangle it took."""
     scale, thick, pad = 0.38, 1, 3
     sizes = [cv2.getTextSize(t, FONT, scale, thick)[0] for t in lines]
     line_h = max(h for _, h in sizes) + 4
@@ -120,9 +128,21 @@ def _tag(
     u0, v0, u1, v1 = box
     spots = [(u0, v0 - h), (u1 - w, v0 - h), (u0, v1 + 1), (u1 - w, v1 + 1), (u1 + 2, v0),
              (u0 - w - 2, v0), (u1 + 2, v1 - h), (u0 - w - 2, v1 - h)]  # fmt: skip
+    if u1 - u0 > w + 8 and v1 - v0 > 2 * h:  # a big box (a tray, a plate) holds its label
+        spots.append((u0 + 4, v0 + 4))
     inside = [(x, y) for x, y in spots if 0 <= x <= W - w and 0 <= y <= H - h]
     inside = inside or [(max(0, min(u0, W - w)), max(0, min(v0, H - h)))]
-    x, y = min(inside, key=lambda s: sum(_overlap((*s, s[0] + w, s[1] + h), a) for a in avoid))
+
+    def cost(spot: tuple[int, int]) -> float:
+        rect = (*spot, spot[0] + w, spot[1] + h)
+        own = _centre_gap(rect, box)
+        misleading = sum(_centre_gap(rect, b) < own for b in boxes)
+        covered = sum(_overlap(rect, b) for b in boxes) + 10 * sum(
+            _overlap(rect, t) for t in labels
+        )
+        return covered + 5000 * misleading
+
+    x, y = min(inside, key=cost)
     roi = img[y : y + h, x : x + w]
     roi[:] = (roi * 0.35).astype(img.dtype)
     cv2.rectangle(img, (x + pad, y + pad), (x + pad + line_h - 4, y + line_h), swatch, -1)
@@ -131,6 +151,11 @@ def _tag(
         org = (x + pad + line_h, y + (k + 1) * line_h)
         cv2.putText(img, text, org, FONT, scale, (255, 255, 255), thick, cv2.LINE_AA)
     return x, y, x + w, y + h
+
+
+def _centre_gap(a: Rect, b: Rect) -> float:
+    """Distance between the rectangles' centres, pixels."""
+    return float(np.hypot((a[0] + a[2] - b[0] - b[2]) / 2, (a[1] + a[3] - b[1] - b[3]) / 2))
 
 
 def _overlap(a: Rect, b: Rect) -> int:
@@ -159,11 +184,14 @@ def caption_band(img: np.ndarray, text: str, max_lines: int = 2) -> np.ndarray:
 
 
 def legend(img: np.ndarray, lines: Iterable[str]) -> np.ndarray:
-    """`img` with a band of text lines under it (what an instruction grounds to)."""
-    lines = list(lines)
+    """`img` with a band of text lines under it (what an instruction grounds to), each wrapped
+    to the width."""
+    scale = 0.42
+    char_w = cv2.getTextSize("n", FONT, scale, 1)[0][0]
+    width = max(10, (img.shape[1] - 12) // max(char_w, 1))
+    lines = [part for line in lines for part in textwrap.wrap(line, width, subsequent_indent="  ")]
     if not lines:
         return img
-    scale = 0.42
     line_h = cv2.getTextSize("Ag", FONT, scale, 1)[0][1] + 8
     band = np.full((line_h * len(lines) + 8, img.shape[1], 3), 30, np.uint8)
     for k, line in enumerate(lines):

@@ -137,6 +137,7 @@ def recolour(obj: Path, out_dir: Path) -> Path | None:
     path = out_dir / f"{stem}.obj"
     if path.exists():
         return path
+    out_dir.mkdir(parents=True, exist_ok=True)
     names = sorted(faces)
     atlas = np.zeros((PATCH, PATCH * len(names), 3), np.uint8)
     for k, name in enumerate(names):

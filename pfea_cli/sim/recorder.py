@@ -5,7 +5,8 @@ caption every `[record] fps`-th of a simulated second — microseconds per frame
 every bench episode and keeping only the failures costs almost nothing. save() then poses a
 mirror (sim/mirror.py: the same bodies, the arm in its own colours) at each noted state and
 renders it: the video plays in real time. Views: 'scene' is the camera perception sees,
-'oblique' the `--gui` window's view from the user's side of the table, 'both' side by side.
+'oblique' a view from the user's side of the table (as the `--gui` window, a little to the
+right and closer), 'both' side by side.
 The caption (the step the agent is on) is burnt into the top of every frame; the last frame,
 with the outcome, is held `[record] hold_s`.
 """
@@ -23,12 +24,15 @@ from pfea_cli.config_sim import RecordSettings
 from pfea_cli.perception.overlay import caption_band
 from pfea_cli.sim.mirror import Mirror, State
 from pfea_cli.sim.video import FORMATS, VideoError, VideoWriter
-from pfea_cli.sim.window import WINDOW_FOV_DEG
 from pfea_cli.sim.world import World
 
 log = logging.getLogger(__name__)
 
 VIEWS = ("scene", "oblique", "both")
+OBLIQUE = {"distance": 0.9, "yaw": 120.0, "pitch": -40.0, "target": (0.5, 0.0, 0.05)}
+"""The oblique view: from the user's side of the table and a little to the right, looking at
+the middle of the placement area (metres, degrees as PyBullet's debug camera takes them)."""
+OBLIQUE_FOV_DEG = 60.0
 
 
 class RecordError(ValueError):
@@ -104,15 +108,16 @@ class Recorder:
         self.noted.append((self.world.state(), self.world.caption))
 
     def _views(self, mirror: Mirror) -> list[np.ndarray]:
-        s, g, cam = self.settings, self.world.cfg.gui, self.world.camera
+        s, cam = self.settings, self.world.camera
         out = []
         if s.view in ("scene", "both"):  # the same projection at any size of the same aspect
             out.append(_render(mirror.cid, s, cam.gl_view_matrix(), cam.gl_projection_matrix()))
         if s.view in ("oblique", "both"):
+            o = OBLIQUE
             view = p.computeViewMatrixFromYawPitchRoll(
-                list(g.target), g.distance_m, g.yaw_deg, g.pitch_deg, 0.0, 2
+                o["target"], o["distance"], o["yaw"], o["pitch"], 0.0, 2
             )
-            proj = p.computeProjectionMatrixFOV(WINDOW_FOV_DEG, s.width / s.height, 0.02, 10.0)
+            proj = p.computeProjectionMatrixFOV(OBLIQUE_FOV_DEG, s.width / s.height, 0.02, 10.0)
             out.append(_render(mirror.cid, s, view, proj))
         return out
 
