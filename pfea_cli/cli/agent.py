@@ -120,6 +120,8 @@ def run(
             _print_header(_where(cfg, scene, seed, rehearse), session.brain.name, instruction)
         result = _run_recorded(session, instruction, _asker(yes, as_json), recorder, as_json)
         problems = session.true_goal_problems(instruction)
+        if gui and not as_json and console.is_terminal and sys.stdin.isatty():
+            typer.prompt("press Enter to close the window", default="", show_default=False)
     ok = result.success and not problems
     if as_json:
         _print_json(result, scene, seed, problems, ok)

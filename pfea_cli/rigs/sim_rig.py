@@ -88,7 +88,8 @@ def make_rig(
 def run_oracle(rig: Rig, task: Task) -> list[SkillResult]:
     """Call the task's scripted skill sequence; stop at the first failure."""
     results = []
-    for skill, *args in task.oracle:
+    for i, (skill, *args) in enumerate(task.oracle, 1):
+        rig.world.caption = f"Oracle step {i} of {len(task.oracle)}: {skill}({', '.join(args)})"
         result = getattr(rig.skills, skill)(*args)
         results.append(result)
         if not result.ok:

@@ -98,7 +98,11 @@ class World:
         self._arm_joints = movable_joints(self.arm.body, self.cid)
         self.viewer: GuiViewer | None = None
         if use_gui:
-            self.viewer = GuiViewer(self)
+            try:
+                self.viewer = GuiViewer(self)
+            except Exception:
+                self.close()
+                raise
             self.views.append(self.viewer)
 
     # --- lifecycle ---
