@@ -22,6 +22,17 @@ class ConfigError(ValueError):
 
 RANGES: dict[str, str] = {
     "sim.time_step_s": "> 0, <= 0.1",
+    "gui.width": ">= 160, <= 7680",
+    "gui.height": ">= 120, <= 4320",
+    "gui.fps": "> 0, <= 240",
+    "gui.pace": ">= 0, <= 100",
+    "gui.distance_m": "> 0, <= 10",
+    "gui.yaw_deg": ">= -360, <= 360",
+    "gui.pitch_deg": ">= -90, <= 90",
+    "record.fps": "> 0, <= 120",
+    "record.width": ">= 16, <= 7680",
+    "record.height": ">= 16, <= 4320",
+    "record.hold_s": ">= 0, <= 60",
     "sim.solver_iterations": ">= 1, <= 10000",
     "sim.settle_steps": ">= 0, <= 100000",
     "camera.width": ">= 16, <= 8192",

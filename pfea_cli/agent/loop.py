@@ -148,6 +148,8 @@ class AgentLoop:
         self.near_miss_max_ratio = near_miss_max_ratio
         self.ask = ask
         """Puts a question to the user; their answer, or None (timeout, nobody) to cancel."""
+        self.progress: Report | None = None
+        """Told 'Step i of n: <step>' as each step starts (a window's or video's caption)."""
         self.stopped = False
 
     def _timed(self, result: RunResult, stage: str, fn: Callable[[], Any]) -> Any:
@@ -314,6 +316,8 @@ class AgentLoop:
         for i in range(n):
             if self.stopped:
                 return
+            if self.progress is not None:
+                self.progress(f"Step {i + 1} of {n}: {attempt.plan.steps[i].text}")
             ran = self._run_step(result, attempt, i, obs, feedback)
             if ran is None:
                 continue

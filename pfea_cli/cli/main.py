@@ -22,6 +22,7 @@ from pfea_cli.cli import (
     serve,
     sim,
     sim_bench,
+    snapshot,
     teach,
     voice,
 )
@@ -59,6 +60,7 @@ COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (
     ("bench", bench.bench),
     ("perception-bench", perception.perception_bench),
     ("teach", teach.teach),
+    ("snapshot", snapshot.snapshot),
     ("calibrate", calibrate.calibrate),
 )
 """Every `pfea` command: its name and the function that runs it, in `pfea --help` order."""

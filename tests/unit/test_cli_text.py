@@ -70,6 +70,10 @@ def test_status_line_shows_heard_and_said_text_literally():
 ALLOWED = {
     # numbers, fixed words and markup the command itself builds
     "status",
+    "recorder.frames",
+    "os.cpu_count()",
+    "gui['ok']",
+    "load",  # load averages formatted as numbers
     "len(result.attempts)",
     "ms",
     "len(commands)",
