@@ -148,26 +148,46 @@ def plan_line(line: LineUp, scene: Scene, draft: Draft) -> None:
     side = line.direction or ""
     pred = {"right": "left_of", "left": "right_of"}.get(side, "near")
     pairs = list(zip(objs, objs[1:]))
-    backwards = side and _room(objs[-1], _opposite(side), objs, scene) > _room(
-        objs[0], side, objs, scene
-    )
-    if backwards:  # more room before the last one: build the row from its end
-        for prev, nxt in reversed(pairs):
-            draft.add(Step(f"Put the {prev.label} {_words(_opposite(side))} the {nxt.label}.",
-                           "put_near", (prev.label, nxt.label, _opposite(side))),
-                      _line_clause(pred, prev, nxt))  # fmt: skip
-    else:
-        for prev, nxt in pairs:
-            text = f"Put the {nxt.label} {_words(side)} the {prev.label}."
-            step = Step(text, "put_near", (nxt.label, prev.label, side))
-            draft.add(step, _line_clause(pred, prev, nxt))
+    k = _anchor_index(objs, side, scene) if side else 0
+    for j in range(k - 1, -1, -1):  # the row before the anchor, built away from it
+        prev, nxt = objs[j], objs[j + 1]
+        draft.add(Step(f"Put the {prev.label} {_words(_opposite(side))} the {nxt.label}.",
+                       "put_near", (prev.label, nxt.label, _opposite(side))),
+                  _line_clause(pred, prev, nxt))  # fmt: skip
+    for j in range(k + 1, len(objs)):  # and after it
+        prev, nxt = objs[j - 1], objs[j]
+        step = Step(f"Put the {nxt.label} {_words(side)} the {prev.label}.", "put_near",
+                    (nxt.label, prev.label, side))  # fmt: skip
+        draft.add(step, _line_clause(pred, prev, nxt))
     for prev, nxt in pairs:
         draft.goal.append(_line_clause(pred, prev, nxt))
     draft.outcome.append(f"{the(objs)} stand in a row" + (", left to right" if side == "right"
                                                           else ""))  # fmt: skip
-    anchor = objs[-1] if backwards else objs[0]
+    anchor = objs[k]
     draft.moved |= {o.name for o in objs if o is not anchor}
     draft.anchors.add(anchor.name)
+
+
+ROW_GAP_M = 0.05
+"""The gap put_near leaves between neighbours in a row."""
+
+
+def _anchor_index(objs: list[ObjectView], side: str, scene: Scene) -> int:
+    """Which object of the row stays put: one with room for the objects before it on one side
+    and those after it on the other, an end of the row if it can, else the one with the most
+    room to spare (the skills then say what is in the way)."""
+    n = len(objs)
+
+    def slack(k: int) -> float:
+        before = sum(_size(o) + ROW_GAP_M for o in objs[:k])
+        after = sum(_size(o) + ROW_GAP_M for o in objs[k + 1 :])
+        room_before = _room(objs[k], _opposite(side), objs, scene) - _size(objs[k]) / 2
+        room_after = _room(objs[k], side, objs, scene) - _size(objs[k]) / 2
+        return min(room_before - before, room_after - after)
+
+    order = sorted(range(n), key=lambda k: (k not in (0, n - 1), abs(k - (n - 1) / 2)))
+    fits = [k for k in order if slack(k) >= 0]
+    return fits[0] if fits else max(order, key=slack)
 
 
 def _opposite(side: str) -> str:

@@ -4,6 +4,7 @@ A mixin of vlamove.Skills: it uses the skills' own grasping, motion and looking.
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -21,7 +22,13 @@ from pfea_cli.knowledge.geometry import (
 from pfea_cli.messages import ObjectView, Observation, SkillResult
 from pfea_cli.perception.grounding import GroundingError, ground
 from pfea_cli.robots.arm import ArmError
-from pfea_cli.skills.placement import PHRASES, spot_beside, spot_between, where_it_rests
+from pfea_cli.skills.placement import (
+    PHRASES,
+    in_the_way,
+    spot_beside,
+    spot_between,
+    where_it_rests,
+)
 
 RELEASE_GAP_M = 0.012
 """The held object's bottom is this far above the surface when the fingers open."""
@@ -66,8 +73,13 @@ class BesideSkills:
         user = self.user_view()
         spot = spot_beside(view, ref, obs.objects, side, user, self._placeable)
         if spot is None:
-            return self._fail("put_near", args, f"there is no free spot {PHRASES[side]} the "
-                              f"{ref.label} that I can reach and see")  # fmt: skip
+            where = f"there is no free spot {PHRASES[side]} the {ref.label}"
+            crowd = in_the_way(view, ref, obs.objects, side, user, self._placeable)
+            if crowd:
+                listed = " and ".join(f"the {lab}" for lab in crowd[:2])
+                verb = "are" if len(crowd[:2]) > 1 else "is"
+                return self._fail("put_near", args, f"{where}: {listed} {verb} in the way")
+            return self._fail("put_near", args, f"{where} that I can reach and see")
         why = self._put_down_at(obj, spot, ref.top_z, f"{PHRASES[side]} the {ref.label}")
         if why:
             return self._fail("put_near", args, why)
@@ -113,8 +125,8 @@ class BesideSkills:
         held = self.held
         release_z = TABLE_Z + held.grasp_height_m + RELEASE_GAP_M
         try:
-            return self._set_down(spot.x, spot.y, release_z, max(release_z, clear_z),
-                                  self.arm.tool_pose().yaw)  # fmt: skip
+            yaw = math.remainder(self.arm.tool_pose().yaw + spot.turn, 2 * math.pi)
+            return self._set_down(spot.x, spot.y, release_z, max(release_z, clear_z), yaw)
         except ArmError as exc:
             self._drop_and_home()
             return f"could not put the {held.view.label} {where}: {exc}"

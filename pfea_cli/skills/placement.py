@@ -35,6 +35,10 @@ GAPS_M = (0.05, 0.045, 0.055, 0.04, 0.06)
 """Gaps between the two footprints to try, best first (the skill promises 4-6 cm)."""
 MIN_GAP_M, MAX_GAP_M = 0.035, 0.08
 """Bounds on the footprint gap of a shifted candidate (a round reference curves away)."""
+SIDED_GAPS_M = (0.08, 0.10, 0.12)
+SIDED_MAX_GAP_M = 0.13
+"""On a named side ('right of the box') a crowded table may push the spot further out: still
+plainly on that side (the side predicate allows up to SIDE_MAX_M between centres)."""
 SHIFTS_M = (0.0, 0.02, -0.02, 0.04, -0.04, 0.06, -0.06, 0.09, -0.09, 0.12, -0.12)
 """Sideways shifts (across the side's direction) to try when the straight spot is taken."""
 CLEAR_M = 0.025
@@ -51,6 +55,9 @@ class Spot:
     """Where the object's centre goes, metres (world)."""
     side: str
     """The side of the reference it is on ('left', 'right', 'front', 'behind')."""
+    turn: float = 0.0
+    """How far to turn the object about the vertical before setting it down, radians (a long
+    object turned a quarter fits where it would not lengthwise)."""
 
 
 def moved_to(view: ObjectView, x: float, y: float, z0: float) -> ObjectView:
@@ -71,6 +78,20 @@ def moved_to(view: ObjectView, x: float, y: float, z0: float) -> ObjectView:
     )
 
 
+def turned(view: ObjectView) -> ObjectView:
+    """The same object turned a quarter about its centre: its outline and bounding box."""
+    cx, cy = centre(view)
+    fp = view.attributes.get("footprint")
+    attrs = dict(view.attributes)
+    if fp:
+        attrs["footprint"] = [(cx - (py - cy), cy + (px - cx)) for px, py in fp]
+    (x0, y0, z0), (x1, y1, z1) = view.aabb_min, view.aabb_max
+    hx, hy = (x1 - x0) / 2, (y1 - y0) / 2
+    return dataclasses.replace(
+        view, aabb_min=(cx - hy, cy - hx, z0), aabb_max=(cx + hy, cy + hx, z1), attributes=attrs
+    )
+
+
 def spot_beside(
     held: ObjectView,
     ref: ObjectView,
@@ -88,10 +109,46 @@ def spot_beside(
     sides = (side,) if side else SIDES
     found = (_first_free(held, ref, blockers, sd, view, allowed) for sd in sides)
     spots = [s for s in found if s is not None]
+    if not spots:  # lengthwise there is no room: turned a quarter, then
+        quarter = turned(held)
+        found = (_first_free(quarter, ref, blockers, sd, view, allowed) for sd in sides)
+        spots = [dataclasses.replace(s, turn=math.pi / 2) for s in found if s is not None]
     if not spots:
         return None
     hx, hy = centre(held)
     return min(spots, key=lambda s: math.hypot(s.x - hx, s.y - hy))
+
+
+def in_the_way(
+    held: ObjectView,
+    ref: ObjectView,
+    others: Sequence[ObjectView],
+    side: str,
+    view: View,
+    allowed: Callable[[ObjectView], bool] = lambda v: True,
+) -> list[str]:
+    """When there is no free spot: the labels of what takes the room on that side, most in
+    the way first (empty when the room is outside the workspace or the view instead)."""
+    blockers = [o for o in others if o.name not in (held.name, ref.name)]
+    counts: dict[str, int] = {}
+    for sd in (side,) if side else SIDES:
+        u = view.direction(sd)
+        w = (-u[1], u[0])
+        rx, ry = centre(ref)
+        back = half_extent(held, (-u[0], -u[1]))
+        for gap in GAPS_M:
+            for shift in SHIFTS_M:
+                along = half_extent(ref, u) + gap + back
+                there = moved_to(held, rx + u[0] * along + w[0] * shift,
+                                 ry + u[1] * along + w[1] * shift, held.aabb_min[2])  # fmt: skip
+                if not allowed(there):
+                    continue  # out of reach or view: nothing there is in the way
+                fp = footprint(there)
+                for o in blockers:
+                    if polygon_gap(fp, footprint(o)) < CLEAR_M:
+                        counts[o.label] = counts.get(o.label, 0) + 1
+    total = len(GAPS_M) * len(SHIFTS_M) * (1 if side else len(SIDES))
+    return [lab for lab, n in sorted(counts.items(), key=lambda kv: -kv[1]) if n >= total / 4]
 
 
 def _first_free(
@@ -107,14 +164,15 @@ def _first_free(
     rx, ry = centre(ref)
     # The held object's reach back towards the reference, so the gap is footprint to footprint.
     back = half_extent(held, (-u[0], -u[1]))
-    for gap in GAPS_M:
+    gaps, most = (GAPS_M + SIDED_GAPS_M, SIDED_MAX_GAP_M) if side else (GAPS_M, MAX_GAP_M)
+    for gap in gaps:
         along = half_extent(ref, u) + gap + back
         for shift in SHIFTS_M:
             x, y = rx + u[0] * along + w[0] * shift, ry + u[1] * along + w[1] * shift
             there = moved_to(held, x, y, held.aabb_min[2])
             if side_problem(there, ref, side, view):
                 continue
-            if not MIN_GAP_M <= footprint_gap(there, ref) <= MAX_GAP_M:
+            if not MIN_GAP_M <= footprint_gap(there, ref) <= most:
                 continue
             fp = footprint(there)
             if any(polygon_gap(fp, footprint(o)) < CLEAR_M for o in blockers):
@@ -133,14 +191,28 @@ def spot_between(
 ) -> Spot | None:
     """A free spot for `held` between `a` and `b`: on the line between their centres (then a
     little to either side of it), no more than NEAR_GAP_M from either outline."""
+    if math.dist(centre(a), centre(b)) < 1e-6:
+        return None
+    blockers = [o for o in others if o.name not in (held.name, a.name, b.name)]
+    for turn, body in ((0.0, held), (math.pi / 2, turned(held))):
+        spot = _between_free(body, a, b, blockers, allowed)
+        if spot is not None:
+            return dataclasses.replace(spot, turn=turn)
+    return None
+
+
+def _between_free(
+    held: ObjectView,
+    a: ObjectView,
+    b: ObjectView,
+    blockers: Sequence[ObjectView],
+    allowed: Callable[[ObjectView], bool],
+) -> Spot | None:
     ax, ay = centre(a)
     bx, by = centre(b)
     dx, dy = bx - ax, by - ay
     length = math.hypot(dx, dy)
-    if length < 1e-6:
-        return None
     ux, uy = dx / length, dy / length
-    blockers = [o for o in others if o.name not in (held.name, a.name, b.name)]
     for t in (0.5, 0.45, 0.55, 0.4, 0.6, 0.35, 0.65):
         for shift in (0.0, 0.02, -0.02, 0.04, -0.04, 0.06, -0.06, 0.08, -0.08):
             x, y = ax + dx * t - uy * shift, ay + dy * t + ux * shift
@@ -173,7 +245,7 @@ def where_it_rests(
             f"the {obj.label} came to rest {gap:.2f} m from the {ref.label}, "
             f"not {PHRASES[side]} it ({why})"
         )
-    if gap > NEAR_GAP_M:
+    if gap > (SIDED_MAX_GAP_M + 0.02 if side else NEAR_GAP_M):
         return False, f"the {obj.label} came to rest {gap:.2f} m from the {ref.label}, too far"
     where = PHRASES[actual] if actual else "next to"
     return True, f"put the {obj.label} {where} the {ref.label}"

@@ -12,7 +12,14 @@ from pfea_cli.knowledge.geometry import DEFAULT_VIEW, footprint_gap
 from pfea_cli.messages import ObjectView
 from pfea_cli.rigs.sim_rig import make_rig
 from pfea_cli.skills import sandbox
-from pfea_cli.skills.placement import moved_to, spot_beside, spot_between, where_it_rests
+from pfea_cli.skills.placement import (
+    in_the_way,
+    moved_to,
+    spot_beside,
+    spot_between,
+    turned,
+    where_it_rests,
+)
 
 
 def box(name, x, y, size=0.04) -> ObjectView:
@@ -45,6 +52,27 @@ def test_a_taken_spot_is_avoided() -> None:
     assert goals.holds([CUP, there], [{"pred": "left_of", "objects": "apple", "reference": "cup"}])
     wall = [box(f"w{i}", 0.4 + 0.05 * i, -0.1) for i in range(5)]
     assert spot_beside(APPLE, CUP, [APPLE, CUP, *wall], "left", DEFAULT_VIEW) is None
+
+
+def test_a_long_object_is_turned_a_quarter_when_lengthwise_it_does_not_fit() -> None:
+    lo, hi = (0.45, -0.10, 0.0), (0.55, 0.10, 0.03)  # 10 x 20 cm, long across the row
+    long = ObjectView("ruler", "ruler", "tool", "gray", (0.5, 0.0, 0.015), lo, hi)
+    long = moved_to(long, 0.7, 0.3, 0.0)
+    assert turned(long).aabb_max[0] - turned(long).aabb_min[0] == pytest.approx(0.2)
+    cup = box("cup", 0.5, 0.0)
+
+    def in_workspace(v: ObjectView) -> bool:  # no room further left than 20 cm from the cup
+        return v.aabb_min[1] > -0.2
+
+    spot = spot_beside(long, cup, [long, cup], "left", DEFAULT_VIEW, in_workspace)
+    assert spot is not None and spot.turn == pytest.approx(1.5708, abs=1e-3)
+
+
+def test_what_is_in_the_way_is_named() -> None:
+    wall = [box(f"w{i}", 0.4 + 0.05 * i, -0.1) for i in range(5)]
+    named = in_the_way(APPLE, CUP, [APPLE, CUP, *wall], "left", DEFAULT_VIEW)
+    assert named and set(named) <= {w.label for w in wall}
+    assert in_the_way(APPLE, CUP, [APPLE, CUP], "left", DEFAULT_VIEW) == []
 
 
 def test_no_side_takes_the_nearest_free_one() -> None:
