@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pfea_cli.config_voice import AsrSettings, AudioSettings, DaemonSettings, TtsSettings
+
 
 class ConfigError(ValueError):
     """A config file is unreadable or names a key pfea does not know."""
@@ -192,124 +194,6 @@ class LlmSettings:
     """Retries after a timeout or 5xx, with exponential backoff."""
     backoff_s: float = 1.0
     temperature: float = 0.0
-
-
-@dataclass(frozen=True)
-class AudioSettings:
-    rate: int = 16000
-    """Samples per second for capture and ASR."""
-    device: str = ""
-    """sounddevice input device name or index; empty: the system default."""
-    output_device: str = ""
-    """sounddevice output device name or index; empty: the system default."""
-    chunk_s: float = 0.032
-    """Seconds of audio per chunk handed to the endpointer."""
-    calibration_s: float = 1.0
-    """Seconds of noise measured at start to set the threshold (the paper's 1 s window)."""
-    silence_end_s: float = 2.0
-    """Seconds below the threshold that end an utterance (the paper's 2 s)."""
-    threshold_margin_db: float = 10.0
-    """Trigger this many dB above the measured noise level."""
-    threshold_floor_dbfs: float = -50.0
-    """Never trigger below this level, dBFS."""
-    pre_roll_s: float = 0.3
-    """Audio kept from before the trigger so the first syllable is not cut, seconds."""
-    min_utterance_s: float = 0.3
-    """Utterances loud for less than this in total (clicks, knocks) are ignored, seconds."""
-    max_utterance_s: float = 20.0
-    """Longer speech is cut here and handed on; the noise floor is then re-measured, seconds."""
-    recalibrate_after_s: float = 30.0
-    """Re-measure the noise floor after this many seconds of quiet."""
-    echo_tail_s: float = 0.3
-    """Keep the gate closed this long after pfea stops speaking."""
-
-
-@dataclass(frozen=True)
-class AsrSettings:
-    engine: str = "faster-whisper"
-    """'faster-whisper' (embedded Whisper base), 'sensevoice' (funasr)."""
-    model: str = "base"
-    """faster-whisper: 'base' or 'tiny.en' (embedded) or a CTranslate2 directory; sensevoice: hub
-    id 'iic/SenseVoiceSmall' or a local directory."""
-    language: str = "en"
-    """'auto', 'en', 'zh', ..."""
-    beam_size: int = 1
-    bias_with_scene: bool = True
-    """Pass the scene's vocabulary (visible objects, their categories and colours, containers,
-    command verbs) to the engine: Whisper's initial prompt and hotwords, SenseVoice's
-    post-correction of the transcript."""
-    hotwords: bool = True
-    """faster-whisper: also pass the visible objects' names as `hotwords` (with bias_with_scene,
-    where the installed faster-whisper supports them)."""
-    drop_no_speech_prob: float = 0.6
-    """Whisper: text whose no-speech probability (0..1) is above this while its average
-    log-probability is below drop_logprob is noise, and is dropped (no command runs)."""
-    drop_logprob: float = -1.0
-    """Whisper: average token log-probability (natural log, <= 0) below which text that Whisper
-    itself thinks may not be speech (drop_no_speech_prob) is dropped."""
-    drop_compression_ratio: float = 2.4
-    """Whisper: text compressing better than this (gzip ratio; repeated phrases) is a
-    hallucination, and is dropped."""
-    ignore_phrases: tuple[str, ...] = (
-        "thank you",
-        "thanks for watching",
-        "thank you for watching",
-        "you",
-        "bye",
-        "so",
-        "subtitles by the amara org community",
-    )
-    """Whole transcripts Whisper makes up on silence and noise (compared without case and
-    punctuation); dropped, never run as commands."""
-    nonspeech_events: tuple[str, ...] = ("BGM", "Applause", "Laughter", "Cry", "Sneeze", "Cough")
-    """SenseVoice: audio-event tags that mean the sound was not a spoken command (dropped, like
-    its 'nospeech' language tag)."""
-    confirm_logprob: float = -1.0
-    """Whisper: a command whose average token log-probability (natural log, <= 0) is below
-    this is asked back ("Did you mean: ...?") before anything moves; -1e9 never asks."""
-    device: str = "cpu"
-    """'cpu' or 'cuda' (faster-whisper, sensevoice)."""
-    compute_type: str = "int8"
-    """faster-whisper CTranslate2 compute type: 'int8', 'float32', 'int8_float16' ..."""
-    threads: int = 0
-    """CPU threads for the engine; 0: the engine's default."""
-    cache_dir: str = ""
-    """Where the embedded Whisper base weights are joined once; empty: $XDG_CACHE_HOME/pfea (or
-    ~/.cache/pfea)."""
-    use_itn: bool = True
-    """sensevoice: inverse text normalisation (punctuation, digits)."""
-
-
-@dataclass(frozen=True)
-class TtsSettings:
-    voice: str = "joe"
-    """Name of a voices/*.toml file."""
-    voices_dir: str = ""
-    """Directory with your own voices/*.toml files; empty: the voices pfea ships."""
-    speak_steps: bool = True
-    """Speak each step's result as the agent reports it (the final summary is always spoken)."""
-    fallback_voice: str = "espeak"
-    """Voice used when the chosen one cannot be loaded; empty: none."""
-    gap_s: float = 0.25
-    """Silence between queued sentences, seconds."""
-    timeout_s: float = 30.0
-    """CosyVoice server: seconds to wait for the connection and for each chunk of audio."""
-
-
-@dataclass(frozen=True)
-class DaemonSettings:
-    socket_path: str = ""
-    """Unix control socket; empty: $XDG_RUNTIME_DIR/pfea.sock (or /tmp/pfea-$UID.sock)."""
-    scene: int = 5
-    """Simulated scene the agent acts in (`pfea listen --scene`)."""
-    seed: int = 0
-    stop_words: tuple[str, ...] = ("stop", "halt", "freeze")
-    """A transcript made only of these (plus filler like 'now', 'please') halts the arm."""
-    socket_timeout_s: float = 5.0
-    """Control socket clients wait this long for the daemon's reply, seconds."""
-    ask_timeout_s: float = 8.0
-    """Seconds pfea waits for the answer to a spoken question (counted from the end of the
-    question; longer while an answer is being spoken); no answer cancels and nothing moves."""
 
 
 @dataclass(frozen=True)

@@ -12,26 +12,27 @@ from pathlib import Path
 from typing import Any
 
 from pfea_cli import config as config_mod
+from pfea_cli import config_voice
 
 CONFIG_HEADER = """\
 # pfea configuration. Every setting is listed with its default; a file passed with --config or
 # $PFEA_CONFIG may set any subset, and an unknown section or key is an error that names it.
-# The defaults live in pfea_cli/config.py; this file is generated from it with
+# The defaults live in pfea_cli/config.py and config_voice.py; this file is generated from it with
 #   pfea config --dump --comments --defaults > config.toml
 # and tests/test_config.py keeps the two equal.
 """
 
 
 def field_docs(source: str | Path | None = None) -> dict[str, dict[str, str]]:
-    """Field docstrings of every class in config.py: {class name: {field: docstring}}.
+    """Field docstrings of every class in config.py and config_voice.py: {class: {field: doc}}.
 
     Python keeps no attribute docstrings at runtime, so they are read from the source's AST: a
     string statement right after an annotated assignment documents that field.
     """
-    path = Path(source) if source else Path(config_mod.__file__)
-    tree = ast.parse(path.read_text(encoding="utf-8"))
+    paths = [Path(source)] if source else [Path(config_mod.__file__), Path(config_voice.__file__)]
+    body = [n for p in paths for n in ast.parse(p.read_text(encoding="utf-8")).body]
     docs: dict[str, dict[str, str]] = {}
-    for node in tree.body:
+    for node in body:
         if not isinstance(node, ast.ClassDef):
             continue
         fields: dict[str, str] = {}

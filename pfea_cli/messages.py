@@ -173,3 +173,21 @@ class SkillResult:
 class Verdict:
     success: bool
     reason: str
+
+
+class Said(str):
+    """A line the agent reports, tagged with what kind of line it is: the CLI prints every
+    line; the voice daemon speaks by kind (say less: an acknowledgement, failures, the end).
+
+    kind: 'plan' (with `ack`, the short acknowledgement to speak instead of the plan), 'step',
+    'failed' (a step failed), 'retry' (not done yet, trying again), 'note' (something the user
+    must hear: a corrected word, a brain switch), 'done' (the closing sentence)."""
+
+    kind: str
+    ack: str
+    milestone: bool
+
+    def __new__(cls, text: str, kind: str = "note", ack: str = "", milestone: bool = False):
+        obj = super().__new__(cls, text)
+        obj.kind, obj.ack, obj.milestone = kind, ack, milestone
+        return obj

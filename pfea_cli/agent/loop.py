@@ -14,7 +14,7 @@ from typing import Any
 
 from pfea_cli.agent.brain import Brain, BrainError
 from pfea_cli.language import dialog, near_miss
-from pfea_cli.messages import Observation, Plan, Program, SkillResult, Verdict
+from pfea_cli.messages import Observation, Plan, Program, Said, SkillResult, Verdict
 from pfea_cli.perception.detect import Detector
 from pfea_cli.skills.sandbox import SandboxError, run_program
 
@@ -77,6 +77,20 @@ class RunResult:
         }
 
 
+@dataclass(frozen=True)
+class Prepared:
+    """A command heard, corrected and planned ahead (the daemon's speculative turn, while the
+    endpoint's silence runs): run() starts from it instead of planning again."""
+
+    instruction: str
+    """As heard (before near-miss correction): run() uses this only for the same text."""
+    obs: Observation
+    plan: Plan | None
+    """The first plan; None when planning failed (run() then plans and reports as usual)."""
+    first_reply: str
+    """What pfea will say first: the acknowledgement, or the plan's message."""
+
+
 @dataclass
 class _Run:
     result: RunResult
@@ -84,6 +98,8 @@ class _Run:
     feedback: str = ""
     initial: Observation | None = None
     """The scene when the user spoke: what 'leave it where it is' refers to."""
+    first_plan: Plan | None = None
+    """A plan made ahead (Prepared) for the first attempt."""
 
 
 def _held_since_start(plan: Plan, initial: Observation) -> Plan:
@@ -148,16 +164,38 @@ class AgentLoop:
             if self.fallback is None or not isinstance(exc, LlmUnavailable):
                 raise
             self.report(
-                f"The {self.brain.name} brain is unreachable ({exc}); using the {self.fallback.name} brain."  # noqa: E501
+                Said(
+                    f"The {self.brain.name} brain is unreachable ({exc}); using the {self.fallback.name} brain."  # noqa: E501
+                )
             )
             self.brain, self.fallback = self.fallback, None
             result.brain = self.brain.name
             return self._timed(result, stage, lambda: fn(self.brain))
 
-    def run(self, instruction: str, seen: Observation | None = None) -> RunResult:
+    def prepare(self, instruction: str, obs: Observation) -> Prepared:
+        """Correct and plan `instruction` on `obs` without acting or reporting."""
+        text = instruction
+        if self.near_miss_max_ratio > 0:
+            text, _ = near_miss.correct(instruction, obs, self.near_miss_max_ratio)
+        try:
+            plan: Plan | None = self.brain.plan(text, obs, "")
+        except BrainError:
+            plan = None
+        first = ""
+        if plan is not None:
+            steps = [s.text for s in plan.steps]
+            first = dialog.acknowledge(text, steps) if steps else plan.message
+        return Prepared(instruction, obs, plan, first)
+
+    def run(
+        self, instruction: str, seen: Observation | None = None, prepared: Prepared | None = None
+    ) -> RunResult:
         """`seen`: an observation of the scene as it is now, already taken (the daemon's look
-        before transcribing), used for the first attempt instead of observing again."""
+        before transcribing), used for the first attempt instead of observing again;
+        `prepared`: the same instruction planned ahead on such an observation."""
         run = _Run(RunResult(instruction, brain=self.brain.name), instruction)
+        if prepared is not None and prepared.instruction == instruction:
+            seen, run.first_plan = prepared.obs, prepared.plan
         self.stopped = False
         for attempt_no in range(1, self.max_attempts + 1):
             if attempt_no == 1 and seen is not None:
@@ -176,7 +214,7 @@ class AgentLoop:
             return
         text, fixes = near_miss.correct(run.instruction, obs, self.near_miss_max_ratio)
         for fix in fixes:
-            self.report(fix.note[:1].upper() + fix.note[1:] + ".")
+            self.report(Said(fix.note[:1].upper() + fix.note[1:] + "."))
         run.instruction = text
         run.result.heard_as = text if fixes else ""
 
@@ -184,7 +222,11 @@ class AgentLoop:
         """One round of plan -> execute -> evaluate; True when the run is over."""
         result = run.result
         try:
-            plan = self._think(result, "plan", lambda b: b.plan(run.instruction, obs, run.feedback))
+            plan, run.first_plan = run.first_plan, None
+            if plan is None:
+                plan = self._think(
+                    result, "plan", lambda b: b.plan(run.instruction, obs, run.feedback)
+                )
         except BrainError as exc:
             return self._finish(result, f"I could not plan that: {exc}")
         plan = _held_since_start(plan, run.initial or obs)
@@ -200,7 +242,10 @@ class AgentLoop:
             return self._nothing_to_do(result, attempt, obs)
         replan = any(a.plan.steps for a in result.attempts[:-1])
         header = f"New plan (attempt {attempt_no})" if replan else "Plan"
-        self.report(f"{header}: " + " ".join(f"{i}) {s.text}" for i, s in enumerate(plan.steps, 1)))
+        steps = [s.text for s in plan.steps]
+        ack = dialog.acknowledge(run.instruction, steps) if not replan else ""
+        text = f"{header}: " + " ".join(f"{i}) {s}" for i, s in enumerate(steps, 1))
+        self.report(Said(text, "plan", ack=ack))
         self._execute(result, attempt, obs, run.feedback)
         if self.stopped:
             return self._finish(result, "Stopped.")
@@ -239,17 +284,19 @@ class AgentLoop:
             return self._finish(result, f"Done: {verdict.reason}")
         run.feedback = verdict.reason
         more = attempt_no < self.max_attempts
-        self.report(f"Not done yet: {verdict.reason}." + (" Trying again." if more else ""))
+        self.report(
+            Said(f"Not done yet: {verdict.reason}." + (" Trying again." if more else ""), "retry")
+        )
         return False
 
     def _finish(self, result: RunResult, message: str) -> bool:
         result.message = message
-        self.report(message[:1].upper() + message[1:])
+        self.report(Said(message[:1].upper() + message[1:], "done"))
         return True
 
     def _give_up(self, result: RunResult, feedback: str) -> RunResult:
         result.message = f"I gave up after {self.max_attempts} attempts; still left: {feedback}"
-        self.report(result.message)
+        self.report(Said(result.message, "done"))
         return result
 
     def _clarify(self, instruction: str, plan: Plan) -> str | None:
@@ -276,7 +323,9 @@ class AgentLoop:
                     result, "convert", lambda b: b.convert(step, i, obs, feedback)
                 )
             except BrainError as exc:
-                self.report(f"Step {i + 1} of {n}: I could not turn it into code ({exc}).")
+                self.report(
+                    Said(f"Step {i + 1} of {n}: I could not turn it into code ({exc}).", "failed")
+                )
                 continue
             results = None
             for retry in (0, 1):
@@ -289,14 +338,21 @@ class AgentLoop:
                     reason = exc.reason
                     log.info("sandbox rejected step %d: %s", i + 1, reason)
                     if retry:
-                        self.report(f"Step {i + 1} of {n}: refused unsafe code ({reason}).")
+                        self.report(
+                            Said(f"Step {i + 1} of {n}: refused unsafe code ({reason}).", "failed")
+                        )
                         break
                     try:
                         program = self._think(
                             result, "convert", lambda b: b.convert(step, i, obs, reason)
                         )
                     except BrainError as exc2:
-                        self.report(f"Step {i + 1} of {n}: I could not turn it into code ({exc2}).")
+                        self.report(
+                            Said(
+                                f"Step {i + 1} of {n}: I could not turn it into code ({exc2}).",
+                                "failed",
+                            )
+                        )
                         break
             attempt.programs.append(program)
             if results is None:
@@ -304,11 +360,14 @@ class AgentLoop:
             attempt.results += results
             failed = next((r for r in results if not r.ok), None)
             if failed is not None:
-                self.report(f"Step {i + 1} of {n}: {failed.message}.")
+                self.report(Said(f"Step {i + 1} of {n}: {failed.message}.", "failed"))
             else:
                 last = [r for r in results if r.skill != "say"]
                 msg = last[-1].message if last else program.reply
-                self.report(f"Step {i + 1} of {n}: {msg[:1].upper() + msg[1:]}.")
+                # a long task says where it is once, halfway
+                halfway = n >= 4 and i + 1 == n // 2
+                text = f"Step {i + 1} of {n}: {msg[:1].upper() + msg[1:]}."
+                self.report(Said(text, "step", milestone=halfway))
 
     def stop(self) -> None:
         self.stopped = True

@@ -26,3 +26,12 @@ def takes_ask(handler: Any) -> bool:
     except (TypeError, ValueError):
         return False
     return "ask" in params or any(p.kind is p.VAR_KEYWORD for p in params.values())
+
+
+def takes_prepared(handler: Any) -> bool:
+    """Whether `handler.handle` accepts a plan made ahead (`prepared`, from its prepare())."""
+    try:
+        params = inspect.signature(handler.handle).parameters
+    except (TypeError, ValueError):
+        return False
+    return "prepared" in params and callable(getattr(handler, "prepare", None))

@@ -6,6 +6,13 @@ The audio loop never waits for the arm: commands run on a worker thread, replies
 a queue, and the microphone keeps being read, so a spoken "stop" reaches `handler.stop()` while
 the arm moves. Any single failure is spoken and logged, and the loop goes on listening.
 
+The 2 s of silence that end an utterance are not idle (daemon/hearing.py): the camera frame is
+taken when speech starts, a short burst is checked for "stop" at once, and the audio so far is
+recognised, planned and its first reply synthesised in the background, so the answer starts as
+the endpoint fires. With `[audio] barge_in` the microphone stays open while pfea speaks: what
+is heard then is compared with what pfea said (its own voice is never a command), "stop" cuts
+it short, and other speech waits its turn.
+
 Before a transcript becomes a command it passes the confidence gate (speech/gate.py): noise and
 made-up text are dropped, an unsure transcript is asked back ("Did you mean: ...?"). Questions
 (that one, and the agent's own "Which plate?") are spoken, and the next utterance is the answer;
@@ -24,15 +31,19 @@ from typing import Any
 from pfea_cli.audio.capture import Source
 from pfea_cli.audio.endpoint import Endpointer, State
 from pfea_cli.audio.playback import Sink
+from pfea_cli.audio.vad import open_vad
 from pfea_cli.config import Config
+from pfea_cli.daemon import turns
 from pfea_cli.daemon.control import ControlServer
 from pfea_cli.daemon.dialog import Dialog
-from pfea_cli.daemon.handler import CommandHandler, takes_ask
+from pfea_cli.daemon.handler import CommandHandler, takes_ask, takes_prepared
+from pfea_cli.daemon.hearing import Hearing
 from pfea_cli.daemon.record import LISTEN_KEEP, Record
+from pfea_cli.daemon.replies import Replies
 from pfea_cli.daemon.status import Status
 from pfea_cli.language.bias import asr_hints
 from pfea_cli.language.dialog import is_stop
-from pfea_cli.messages import Utterance
+from pfea_cli.messages import Transcript, Utterance
 from pfea_cli.speech import gate
 from pfea_cli.speech.asr import Transcriber
 from pfea_cli.speech.tts import Speaker, SpeechQueue
@@ -55,6 +66,7 @@ class Daemon:
         on_status: Callable[[Status], None] | None = None,
         hints: Callable[[], Sequence[str]] | None = None,
         sequential: bool = False,
+        on_utterance: Callable[[str], None] | None = None,
     ) -> None:
         self.cfg = cfg
         self.sequential = sequential
@@ -64,19 +76,36 @@ class Daemon:
         self.handler = handler
         self.sink = sink
         self.on_status = on_status or (lambda _s: None)
+        self.on_utterance = on_utterance or (lambda line: log.info("%s", line))
         self.hints = hints or (lambda: ())
-        self.endpointer = Endpointer(cfg.audio)
+        self.has_hints = hints is not None
+        self._labels: Sequence[str] = ()
+        self.endpointer = Endpointer(cfg.audio, open_vad(cfg.audio))
         self.status = Status()
         self._lock = threading.Lock()
         self._shutdown = threading.Event()
         self._busy = threading.Lock()
         self._thinking = False
+        self._acting = False
         self._worker: threading.Thread | None = None
-        self._reply_clock: float | None = None
+        self._reply_clock: tuple[float, float, str] | None = None
         self._source_done = threading.Event()
         self._takes_ask = takes_ask(handler)
+        self._takes_prepared = takes_prepared(handler)
+        self.failure = ""
+        """Why the daemon ended itself (a thread that kept dying); empty otherwise."""
         self.record = Record(keep=None if sequential else LISTEN_KEEP)
         self.speech = SpeechQueue(speaker, sink, self._on_speaking, self._on_speech_error)
+        self.replies = Replies(self.speech.say, cfg.tts.speak_steps)
+        self.hearing = Hearing(
+            self._transcribe,
+            lambda t: gate.judge(t, cfg.asr),
+            self._is_stop,
+            lambda text: self.stop_motion("voice"),
+            look=self._look if hints else None,
+            prepare=self._prepare if hasattr(handler, "prepare") else None,
+            ready=lambda: not self._busy.locked() and not self.sequential,
+        )
         self.dialog = Dialog(
             say=self.speech.say,
             wait_said=self.speech.wait,
@@ -95,11 +124,13 @@ class Daemon:
     def _state(self) -> str:
         if self._shutdown.is_set():
             return "stopped"
+        if self.dialog.waiting:
+            return "asking"
+        if self._acting:
+            return "acting"
         if self.speech.speaking:
             return "speaking"
-        if self._busy.locked():
-            return "acting"
-        if self._thinking:
+        if self._thinking or self._busy.locked():
             return "thinking"
         return {
             State.CALIBRATING: "calibrating",
@@ -117,7 +148,10 @@ class Daemon:
             self.status.threshold_dbfs = ep.threshold_dbfs
             self.status.level_dbfs = ep.level
         if changed:
-            self.on_status(self.status)
+            try:
+                self.on_status(self.status)
+            except Exception:  # a display's error must never take a thread down
+                log.exception("status display failed")
 
     def _note(self, **changes: Any) -> None:
         with self._lock:
@@ -136,19 +170,14 @@ class Daemon:
     # -- speech callbacks (speech thread) ------------------------------------------------------
 
     def _on_speaking(self, speaking: bool) -> None:
-        if speaking and self._reply_clock is not None:
-            waited = time.monotonic() - self._reply_clock
-            self._reply_clock = None
+        clock, self._reply_clock = (self._reply_clock, None) if speaking else (None, None)
+        if clock is not None:
+            fired, after_end, line = clock
+            waited = time.monotonic() - fired
             with self._lock:
                 self.status.latency_s["endpoint_to_reply"] = round(waited, 3)
-                self.status.latency_s["speech_end_to_reply"] = round(
-                    waited + self.cfg.audio.silence_end_s, 3
-                )
-            log.info(
-                "latency: endpoint -> first reply %.2f s (+%.1f s endpoint silence)",
-                waited,
-                self.cfg.audio.silence_end_s,
-            )
+                self.status.latency_s["speech_end_to_reply"] = round(waited + after_end, 3)
+            self.on_utterance(f"{line} | first reply {waited + after_end:.2f} s after speech")
         self._publish()
 
     def _on_speech_error(self, message: str) -> None:
@@ -159,16 +188,21 @@ class Daemon:
     # -- commands --------------------------------------------------------------------------------
 
     def report(self, message: str) -> None:
-        """What the handler calls for each step: spoken (queued) and shown. With
-        `tts.speak_steps` off only the last report of a command (its summary) is spoken."""
+        """What the handler calls for each step: shown, recorded, and spoken as replies.py says
+        (say less by default)."""
+        if getattr(message, "kind", "") in ("plan", "step"):
+            self._acting = True
         self._note(last_reply=message)
         self.record.replies.append(message)
-        if message.strip() and self.cfg.tts.speak_steps:
-            self.speech.say(message)
+        if message.strip():
+            self.replies.report(message)
 
-    def submit(self, text: str, origin: str = "voice", confirm: bool = False) -> dict[str, Any]:
+    def submit(
+        self, text: str, origin: str = "voice", confirm: bool = False, prepared: Any = None
+    ) -> dict[str, Any]:
         """A command heard or typed (`pfea send`): stop words halt, an answer to a waiting
-        question goes to it, else it runs on the worker (`confirm`: asked back first)."""
+        question goes to it, else it runs on the worker (`confirm`: asked back first;
+        `prepared`: the handler's plan made ahead for the same text)."""
         text = text.strip()
         if not text:
             return {"accepted": False, "reason": "empty command"}
@@ -178,6 +212,7 @@ class Daemon:
             return {"accepted": True, "stopped": True}
         if self.dialog.answer(text):
             return {"accepted": True, "answer": True}
+        self._watchdog()
         if not self._busy.acquire(blocking=False):
             busy = self.status.command
             self.speech.say(f"I'm still busy with: {busy}. Say stop to halt.")
@@ -187,7 +222,10 @@ class Daemon:
             self.status.commands += 1
         log.info("command (%s): %s", origin, text)
         self._worker = threading.Thread(
-            target=self._run_command, args=(text, confirm), name="pfea-command", daemon=True
+            target=self._run_command,
+            args=(text, confirm, prepared),
+            name="pfea-command",
+            daemon=True,
         )
         self._worker.start()
         return {"accepted": True}
@@ -209,44 +247,11 @@ class Daemon:
         What the handler and the low-confidence check call, from the worker thread."""
         return self.dialog.ask(question)
 
-    def _run_command(self, text: str, confirm: bool = False) -> None:
-        t0 = time.perf_counter()
-        try:
-            self._publish(force=True)
-            if confirm:
-                confirmed = self.dialog.confirm(text)
-                if confirmed is None:
-                    self.report("Cancelled; nothing moved.")
-                    self.record.results.append(False)
-                    return
-                if confirmed != text:
-                    log.info("corrected command: %s", confirmed)
-                    with self._lock:
-                        self.status.command = confirmed
-                text = confirmed
-            first = len(self.record.replies)
-            if self._takes_ask:
-                ok = self.handler.handle(text, self.report, ask=self.ask)
-            else:
-                ok = self.handler.handle(text, self.report)
-            self.record.results.append(bool(ok))
-            if not self.cfg.tts.speak_steps and len(self.record.replies) > first:
-                self.speech.say(self.record.replies[-1])
-            log.info(
-                "command %s after %.2f s: %s",
-                "succeeded" if ok else "failed",
-                time.perf_counter() - t0,
-                text,
-            )
-        except Exception as exc:  # the agent's failure is reported; the daemon goes on
-            log.debug("handler raised", exc_info=True)
-            self.record.results.append(False)
-            self._error(f"That failed: {exc}")
-        finally:
-            with self._lock:
-                self.status.latency_s["handle"] = round(time.perf_counter() - t0, 3)
-            self._busy.release()
-            self._publish(force=True)
+    def _run_command(self, text: str, confirm: bool = False, prepared: Any = None) -> None:
+        turns.run_command(self, text, confirm, prepared)
+
+    def _watchdog(self) -> None:
+        turns.watchdog(self)
 
     def stop_motion(self, origin: str = "voice") -> None:
         log.warning("stop requested (%s)", origin)
@@ -268,6 +273,8 @@ class Daemon:
             text = msg.get("text")
             if not isinstance(text, str) or not text.strip():
                 raise ValueError('send needs {"text": "..."}')
+            if self.failure:
+                raise ValueError(f"the daemon is ending: {self.failure}")
             return self.submit(text, origin="socket")
         if cmd == "stop":
             self.stop_motion("socket")
@@ -275,50 +282,32 @@ class Daemon:
         self.shutdown()
         return {"shutting_down": True}
 
-    # -- the loop --------------------------------------------------------------------------------
+    # -- hearing ---------------------------------------------------------------------------------
 
-    def hear(self, utt: Utterance) -> None:
-        """One endpointed utterance: transcribe it and act on it."""
-        self._thinking = True
-        self._publish()
-        t0 = time.perf_counter()
-        endpoint_clock = time.monotonic()
-        try:
-            t = self.transcriber.transcribe(
-                utt, asr_hints(self.hints()) if self.cfg.asr.bias_with_scene else None
-            )
-        except Exception as exc:
-            self._error(f"I could not transcribe that: {exc}")
-            return
-        finally:
-            self._thinking = False
-        took = time.perf_counter() - t0
-        log.info(
-            "heard %.2f s in %.2f s (RTF %.2f): %r",
-            utt.seconds,
-            took,
-            took / max(utt.seconds, 1e-6),
-            t.text,
-        )
-        with self._lock:
-            self.status.utterances += 1
-            self.status.latency_s["transcribe"] = round(took, 3)
-        self.record.transcripts.append(t)
-        verdict = gate.judge(t, self.cfg.asr)
-        self.record.judgements.append(verdict)
-        self._note(heard=t.text)
-        if verdict.action == gate.DROP:
-            log.info("ignored (%s): %r", verdict.reason, t.text)
-            return
-        if not self._busy.locked():
-            self._reply_clock = endpoint_clock
-        # An answer is taken as heard: asking back the answer to a question helps nobody.
-        unsure = verdict.action == gate.CONFIRM and not self.dialog.waiting
-        if unsure:
-            log.info("asking back (%s): %r", verdict.reason, t.text)
-        self.submit(t.text, origin="voice", confirm=unsure)
-        if self.sequential:
-            self._wait_turn(timeout_s=600.0)
+    def _is_stop(self, text: str) -> bool:
+        return is_stop(text, self.cfg.daemon.stop_words)
+
+    def _transcribe(self, utt: Utterance) -> Transcript:
+        hints = asr_hints(self._labels) if self.cfg.asr.bias_with_scene else None
+        return self.transcriber.transcribe(utt, hints)
+
+    def _look(self) -> None:
+        """The camera frame for the utterance being spoken (its labels bias the ASR)."""
+        self._labels = list(self.hints())
+
+    def _prepare(self, text: str) -> Any:
+        prepared = self.handler.prepare(text)  # type: ignore[attr-defined]
+        first = getattr(prepared, "first_reply", "")
+        if first:
+            self.speech.prepare(first)
+        return prepared
+
+    def hear(self, utt: Utterance, fired_at: float | None = None) -> None:
+        """One endpointed utterance (`fired_at`: the stream time the endpoint fired)."""
+        turns.hear(self, utt, fired_at)
+
+    def warm_up(self) -> None:
+        turns.warm_up(self)
 
     def _wait_turn(self, timeout_s: float) -> None:
         """Replay: let the command and its replies finish before reading on, or, when it asks a
@@ -334,13 +323,22 @@ class Daemon:
         """Listen until shutdown() (or, with `exit_at_end`, until the source runs out and every
         command and reply is done)."""
         self._publish(force=True)
+        hold = not self.cfg.audio.barge_in or self.sequential
+        checked = time.monotonic()
         try:
             for chunk in self.source.chunks():
                 if self._shutdown.is_set():
                     break
-                self.endpointer.hold(self.speech.speaking)
+                if hold:
+                    self.endpointer.hold(self.speech.speaking)
                 for utt in self.endpointer.feed(chunk):
-                    self.hear(utt)
+                    self.hear(utt, fired_at=chunk.start_s + chunk.seconds)
+                for ev in self.endpointer.take_events():
+                    if not self.sequential:
+                        self.hearing.on_event(ev)
+                if time.monotonic() - checked > 1.0:
+                    checked = time.monotonic()
+                    self._watchdog()
                 self._publish()
             else:
                 tail = self.endpointer.flush()
@@ -383,6 +381,7 @@ class Daemon:
                 closer()  # the agent homes / stops its arm
             except Exception as exc:
                 log.error("closing the handler: %s", exc)
+        self.hearing.close()
         self.speech.close()
         self.sink.close()
         self.source.close()

@@ -95,3 +95,68 @@ def substitute_choice(instruction: str, phrase: str, choice: str) -> str:
         return f"{instruction} (the {choice})"
     m = matches[-1]
     return f"{instruction[: m.start()]}the {choice}{instruction[m.end() :]}"
+
+
+ACK_VERBS = {
+    "put": "Putting",
+    "place": "Placing",
+    "move": "Moving",
+    "pick": "Picking",
+    "stack": "Stacking",
+    "drop": "Dropping",
+    "push": "Pushing",
+    "open": "Opening",
+    "close": "Closing",
+    "sort": "Sorting",
+    "pack": "Packing",
+    "take": "Taking",
+    "grab": "Grabbing",
+}
+"""A step's first word -> how the acknowledgement starts ('Put the apple ...' -> 'Putting')."""
+OKAY = "Okay."
+SORRY = "Sorry, I didn't catch that."
+FIXED_PHRASES = (OKAY, SORRY, "Stopping.", "Cancelled; nothing moved.")
+"""Short things pfea says often: synthesised once per voice at start."""
+
+
+def _gerund(text: str) -> str | None:
+    head, _, rest = text.strip().rstrip(".!?").partition(" ")
+    verb = ACK_VERBS.get(head.lower().strip(","))
+    return f"{verb} {rest}." if verb and rest else None
+
+
+def acknowledge(instruction: str, steps: Sequence[str]) -> str:
+    """One short sentence saying what pfea is about to do: the step for one ('Putting the apple
+    on the plate.'), the instruction for more ('Putting all the fruits on the plate.')."""
+    if len(steps) == 1:
+        return _gerund(steps[0]) or OKAY
+    said = re.sub(
+        r"^(?:(?:please|could you|can you|would you|pfea)[, ]+)+",
+        "",
+        instruction.strip(),
+        flags=re.I,
+    )
+    doing = _gerund(said.rstrip("?").replace(", please", ""))
+    return doing or (f"Okay, {len(steps)} steps." if steps else OKAY)
+
+
+def own_words(heard: str, said: Sequence[str], min_run: int = 2, strict: bool = False) -> str:
+    """What is left of `heard` once pfea's own recent sentences (`said`) are taken out: every
+    run of `min_run` or more words that also occurs, in order, in what pfea said is removed
+    ('... on the plate. Stop.' -> 'Stop'). A transcript that is only pfea's voice leaves ''.
+    `strict` (heard while pfea spoke): any single word pfea said goes too, but yes/no/stop."""
+    ws = heard.split()
+    keys = words(" ".join(ws))
+    if len(keys) != len(ws):  # punctuation-only tokens: compare on the plain words
+        ws = keys
+    ref = words(" ".join(said))
+    grams = {tuple(ref[i : i + min_run]) for i in range(len(ref) - min_run + 1)}
+    mine = [False] * len(keys)
+    for i in range(len(keys) - min_run + 1):
+        if tuple(keys[i : i + min_run]) in grams:
+            mine[i : i + min_run] = [True] * min_run
+    keep = YES | NO | {"stop", "halt", "freeze"}
+    for i, k in enumerate(keys):
+        if (strict or len(keys) == 1) and k in ref and k not in keep:
+            mine[i] = True
+    return " ".join(w for w, m in zip(ws, mine) if not m)

@@ -8,7 +8,7 @@ from collections.abc import Callable
 from typing import Any
 
 from pfea_cli.agent.brain import Brain
-from pfea_cli.agent.loop import AgentLoop, RunResult
+from pfea_cli.agent.loop import AgentLoop, Prepared, RunResult
 from pfea_cli.agent.rules import RulesBrain
 from pfea_cli.config import Config
 from pfea_cli.messages import Observation
@@ -87,17 +87,33 @@ class AgentSession:
 
             self.gate = DryRun(cfg, self.brain, self.rig, lambda line: self._report(line), fallback)
 
-    def run(self, instruction: str, ask: Callable[[str], str | None] | None = None) -> RunResult:
-        """`ask` puts a question to the user (ambiguity) and returns the answer, or None."""
+    def run(
+        self,
+        instruction: str,
+        ask: Callable[[str], str | None] | None = None,
+        prepared: Prepared | None = None,
+    ) -> RunResult:
+        """`ask` puts a question to the user (ambiguity) and returns the answer, or None;
+        `prepared`: what prepare() made of the same instruction."""
         self.loop.ask = ask
         seen, self._seen = self._seen, None
         fresh = seen is not None and time.monotonic() - seen[0] <= SEEN_MAX_AGE_S
         try:
             if self.gate is not None:
                 return self.gate.run(instruction)
-            return self.loop.run(instruction, seen=seen[1] if fresh and seen else None)
+            return self.loop.run(
+                instruction, seen=seen[1] if fresh and seen else None, prepared=prepared
+            )
         finally:
             self.loop.ask = None
+
+    def prepare(self, text: str) -> Prepared | None:
+        """Plan `text` ahead on the look hints() took (the daemon, while the endpoint's silence
+        runs); None without a fresh look or with a dry-run gate (it rehearses first)."""
+        seen = self._seen
+        if seen is None or self.gate is not None or time.monotonic() - seen[0] > SEEN_MAX_AGE_S:
+            return None
+        return self.loop.prepare(text, seen[1])
 
     def hints(self) -> list[str]:
         """Labels of what the camera sees now: vocabulary to bias speech recognition with. The
@@ -120,12 +136,13 @@ class AgentSession:
         text: str,
         report: Callable[[str], None],
         ask: Callable[[str], str | None] | None = None,
+        prepared: Prepared | None = None,
     ) -> bool:
         previous = self._report
         self._report = report
         try:
             self.rig.arm.clear_stop()
-            return self.run(text, ask=ask).success
+            return self.run(text, ask=ask, prepared=prepared).success
         finally:
             self._report = previous
 

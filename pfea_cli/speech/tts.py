@@ -130,12 +130,24 @@ def sentences(text: str) -> list[str]:
     return [s.strip() for s in _SENTENCE_END.split(text) if s.strip()]
 
 
-class SpeechQueue:
-    """Speaks queued sentences on a background thread, in order.
+@dataclass(frozen=True)
+class Played:
+    """One sentence pfea played: what and when (time.monotonic())."""
 
-    `say()` returns at once. `on_speaking(True/False)` brackets each playback so the endpointer
-    can close its gate; errors are logged and reported via `on_error`, never raised into the
-    caller (a broken voice must not stop the arm).
+    text: str
+    start: float
+    end: float
+
+
+class SpeechQueue:
+    """Speaks queued text on background threads, in order, with no gaps between sentences.
+
+    `say()` returns at once. One thread synthesises sentence by sentence (from a cache of
+    pre-synthesised phrases when it has them) and runs ahead of a second thread that plays them,
+    so the next sentence is ready when the last one ends. `on_speaking(True/False)` brackets
+    each text's playback; errors are logged and reported via `on_error`, never raised into the
+    caller (a broken voice must not stop the arm). A thread that died is started again by
+    revive() (the daemon's watchdog calls it).
     """
 
     def __init__(
@@ -149,86 +161,164 @@ class SpeechQueue:
         self.sink = sink
         self.on_speaking = on_speaking or (lambda _s: None)
         self.on_error = on_error or (lambda _m: None)
-        self._q: queue.Queue[str | None] = queue.Queue()
+        self._texts: queue.Queue[tuple[int, int, str] | None] = queue.Queue()
+        self._audio: queue.Queue[tuple[int, int, str, AudioChunk | None] | None] = queue.Queue()
         self._idle = threading.Event()
         self._idle.set()
-        self._cut = threading.Event()
-        self._pending = 0
         self._lock = threading.Lock()
+        self._synth_lock = threading.Lock()
+        self._pending: set[int] = set()
+        self._next_id = 0
+        self._gen = 0
+        self.cache: dict[str, AudioChunk] = {}
+        """Sentence -> its audio, synthesised ahead (fixed phrases, a prepared first reply)."""
         self.speaking = False
         self.spoken: list[str] = []
+        self.played: list[Played] = []
+        """The last sentences played (for telling pfea's own voice from the user's)."""
         self.synth_s = 0.0
         self.audio_s = 0.0
         self.first_audio_at: float | None = None
         """time.monotonic() when the first reply started playing (for latency reports)."""
-        self._thread = threading.Thread(target=self._run, name="pfea-speech", daemon=True)
-        self._thread.start()
+        self.restarts = 0
+        self._threads: list[threading.Thread] = []
+        self._start()
+
+    def _start(self) -> None:
+        self._threads = [
+            threading.Thread(target=self._synth_loop, name="pfea-synth", daemon=True),
+            threading.Thread(target=self._play_loop, name="pfea-speech", daemon=True),
+        ]
+        for t in self._threads:
+            t.start()
+
+    def revive(self) -> bool:
+        """Start the threads again if one died; True when one had."""
+        if all(t.is_alive() for t in self._threads):
+            return False
+        self.restarts += 1
+        log.error("a speech thread died; starting them again (restart %d)", self.restarts)
+        self.interrupt()
+        self._texts.put(None)
+        self._audio.put(None)
+        for t in self._threads:
+            t.join(timeout=2.0)
+        self._texts, self._audio = queue.Queue(), queue.Queue()
+        self._start()
+        return True
 
     def say(self, text: str) -> None:
         text = text.strip()
         if not text:
             return
         with self._lock:
-            self._pending += 1
+            self._next_id += 1
+            ident = self._next_id
+            self._pending.add(ident)
             self._idle.clear()
-        self._q.put(text)
+            gen = self._gen
+        self._texts.put((gen, ident, text))
+
+    def prepare(self, text: str) -> None:
+        """Synthesise `text` now into the cache, so saying it later starts at once."""
+        for part in sentences(text):
+            if part not in self.cache:
+                self.cache[part] = self._synthesize(part)
 
     def wait(self, timeout: float | None = None) -> bool:
         """Block until everything queued has been spoken."""
         return self._idle.wait(timeout)
 
+    def played_between(self, start: float, end: float) -> list[str]:
+        """Sentences whose playback overlapped [start, end] (time.monotonic())."""
+        now = time.monotonic()
+        with self._lock:
+            return [p.text for p in self.played if p.start <= end and (p.end or now) >= start]
+
     def interrupt(self) -> None:
         """Drop what is queued and cut the current sentence short."""
-        try:
-            while True:
-                if self._q.get_nowait() is not None:
-                    self._done()
-        except queue.Empty:
-            pass
-        self._cut.set()
+        with self._lock:
+            self._gen += 1
+            self._pending.clear()
+            self._idle.set()
         self.sink.interrupt()
 
     def close(self, timeout: float = 30.0) -> None:
         self.wait(timeout)
-        self._q.put(None)
-        self._thread.join(timeout=5.0)
+        self._texts.put(None)
+        for t in self._threads:
+            t.join(timeout=5.0)
 
-    def _done(self) -> None:
+    def _current(self, gen: int) -> bool:
         with self._lock:
-            self._pending -= 1
-            if self._pending <= 0:
-                self._pending = 0
+            return gen == self._gen
+
+    def _done(self, ident: int) -> None:
+        with self._lock:
+            self._pending.discard(ident)
+            if not self._pending:
                 self._idle.set()
 
-    def _run(self) -> None:
-        while True:
-            text = self._q.get()
-            if text is None:
-                return
-            self._cut.clear()
+    def _synthesize(self, part: str) -> AudioChunk:
+        with self._synth_lock:  # engines (Piper's phonemizer) are not safe to share
+            t0 = time.perf_counter()
+            audio = self.speaker.synthesize(part)
+            self.synth_s += time.perf_counter() - t0
+        return audio
+
+    def _synth_loop(self) -> None:
+        while (item := self._texts.get()) is not None:
+            gen, ident, text = item
             try:
-                # Sentence by sentence: the first is heard while the rest is synthesized.
                 for part in sentences(text):
-                    if self._cut.is_set():
+                    if not self._current(gen):
                         break
-                    t0 = time.perf_counter()
-                    audio = self.speaker.synthesize(part)
-                    self.synth_s += time.perf_counter() - t0
-                    self.audio_s += audio.seconds
-                    if not self.speaking:
-                        self.speaking = True
-                        self.on_speaking(True)
-                    if self.first_audio_at is None:
-                        self.first_audio_at = time.monotonic()
-                    log.info("speaking (%.2f s): %s", audio.seconds, part)
-                    self.sink.play(audio)
-                if not self._cut.is_set():
-                    self.spoken.append(text)
-            except Exception as exc:  # report and go on: the next sentence may well work
+                    audio = self.cache.get(part) or self._synthesize(part)
+                    self._audio.put((gen, ident, part, audio))
+                self._audio.put((gen, ident, text, None))  # the text's end
+            except Exception as exc:  # report and go on: the next text may well work
                 log.error("could not speak %r: %s", text, exc)
-                self.on_error(f"could not speak: {exc}")
-            finally:
-                if self.speaking:
-                    self.speaking = False
-                    self.on_speaking(False)
-                self._done()
+                self._safe(self.on_error, f"could not speak: {exc}")
+                self._audio.put((gen, ident, "", None))
+        self._audio.put(None)
+
+    def _play_loop(self) -> None:
+        while (item := self._audio.get()) is not None:
+            gen, ident, part, audio = item
+            if audio is None:  # the end of a text (part: the text; '' when it failed)
+                if part and self._current(gen):
+                    self.spoken.append(part)
+                self._bracket(False)
+                self._done(ident)
+                continue
+            if not self._current(gen):  # interrupted: drop what was synthesised ahead
+                self._bracket(False)
+                continue
+            self._bracket(True)
+            if self.first_audio_at is None:
+                self.first_audio_at = time.monotonic()
+            log.info("speaking (%.2f s): %s", audio.seconds, part)
+            played = Played(part, time.monotonic(), 0.0)
+            with self._lock:
+                self.played = [*self.played[-19:], played]
+            try:
+                self.sink.play(audio)
+                self.audio_s += audio.seconds
+            except Exception as exc:
+                log.error("could not play %r: %s", part, exc)
+                self._safe(self.on_error, f"could not play: {exc}")
+            with self._lock:
+                self.played[-1] = Played(part, played.start, time.monotonic())
+        self._bracket(False)
+
+    def _bracket(self, speaking: bool) -> None:
+        if self.speaking != speaking:
+            self.speaking = speaking
+            self._safe(self.on_speaking, speaking)
+
+    @staticmethod
+    def _safe(callback: Callable, arg: object) -> None:
+        try:
+            callback(arg)
+        except Exception:  # a display's error must not silence the voice
+            log.exception("speech callback failed")

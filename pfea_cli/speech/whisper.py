@@ -17,6 +17,7 @@ import os
 import shutil
 import tempfile
 import time
+import zlib
 from pathlib import Path
 
 from pfea_cli.config import AsrSettings
@@ -122,6 +123,24 @@ def resolve_model_dir(settings: AsrSettings) -> Path:
     )
 
 
+def cut_repeats(text: str) -> str:
+    """The text up to where it starts over ('Put the lemon in the box. Put the lemon in the box.
+    Put the ...' -> its first sentence): Whisper on a short window can loop. A phrase must come
+    back whole, at the start, to count; 'put the apple ... and put the pear ...' is kept."""
+    words = text.split()
+    keys = [w.lower().strip(".,!?;:") for w in words]
+    for p in range(3, len(keys) - 1):
+        if all(k == keys[i % p] for i, k in enumerate(keys[p:])):
+            return " ".join(words[:p])
+    return text
+
+
+def compression_ratio(text: str) -> float:
+    """Whisper's own measure: bytes of text per byte of its zlib compression."""
+    data = text.encode("utf-8")
+    return len(data) / max(1, len(zlib.compress(data)))
+
+
 class WhisperTranscriber:
     name = "faster-whisper"
 
@@ -157,6 +176,10 @@ class WhisperTranscriber:
         extra = {}
         if hints.hotwords and self.settings.hotwords and self.has_hotwords:
             extra["hotwords"] = hints.hotwords
+        window = min(30, max(1, self.settings.window_s))
+        if window < 30:
+            extra["chunk_length"] = window
+            extra["max_new_tokens"] = round(self.settings.tokens_per_s * utterance.seconds) + 8
         t0 = time.perf_counter()
         try:
             segments, info = self.model.transcribe(
@@ -177,6 +200,11 @@ class WhisperTranscriber:
             ) from None
         compute = time.perf_counter() - t0
         text = " ".join(s.text.strip() for s in segments).strip()
+        ratio = max((s.compression_ratio for s in segments), default=None)
+        cut = cut_repeats(text)
+        if cut != text:
+            log.debug("cut a repeated phrase: %r -> %r", text, cut)
+            text, ratio = cut, compression_ratio(cut)
         return Transcript(
             text=text,
             engine=self.name,
@@ -185,7 +213,7 @@ class WhisperTranscriber:
             if segments
             else None,
             no_speech_prob=max((s.no_speech_prob for s in segments), default=None),
-            compression_ratio=max((s.compression_ratio for s in segments), default=None),
+            compression_ratio=ratio,
             audio_s=utterance.seconds,
             compute_s=compute,
         )

@@ -72,8 +72,11 @@ class AskingHandler(ScriptedHandler):
 
 def replay(tmp_path, transcriber, handler, cfg: Config | None = None) -> Daemon:
     n = len(transcriber.script)
+    cfg = cfg or Config()
+    # tone bursts are no speech to a voice-activity model: the energy trigger alone here
+    cfg = dataclasses.replace(cfg, audio=dataclasses.replace(cfg.audio, vad="none"))
     d = Daemon(
-        cfg or Config(),
+        cfg,
         WavSource(bursts_wav(tmp_path / "in.wav", n)),
         transcriber,
         piper(),

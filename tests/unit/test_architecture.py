@@ -11,7 +11,7 @@ PACKAGE = Path(__file__).resolve().parents[2] / "pfea_cli"
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("messages",),
     ("knowledge",),
-    ("config", "config_toml", "resources"),
+    ("config", "config_voice", "config_toml", "resources"),
     ("language",),
     ("audio",),
     ("speech",),

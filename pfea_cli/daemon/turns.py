@@ -1,0 +1,185 @@
+"""One turn of the daemon: an utterance heard -> its transcript (or the one heard ahead) ->
+the gate -> pfea's own voice taken out -> a command, a stop or an answer."""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from pfea_cli.daemon.hearing import Guess
+from pfea_cli.language.dialog import FILLER, FIXED_PHRASES, NO, YES, own_words, words
+from pfea_cli.messages import Transcript, Utterance
+from pfea_cli.speech import gate
+
+if TYPE_CHECKING:
+    from pfea_cli.daemon.loop import Daemon
+
+log = logging.getLogger(__name__)
+
+MAX_RESTARTS = 3
+"""A speech thread that dies is started again this many times; then the daemon ends, loudly."""
+
+
+def warm_up(d: Daemon) -> None:
+    """Say the fixed phrases once into the cache and run the ASR once, so the first command
+    pays for no first call."""
+    t0 = time.perf_counter()
+    for phrase in FIXED_PHRASES:
+        d.speech.prepare(phrase)
+
+    quiet = np.zeros(d.cfg.audio.rate // 2, np.float32)
+    d._transcribe(Utterance(quiet, d.cfg.audio.rate, 0.0, 0.5))
+    log.info("warmed up in %.2f s", time.perf_counter() - t0)
+
+
+def hear(d: Daemon, utt: Utterance, fired_at: float | None = None) -> None:
+    """One endpointed utterance: transcribe it (or take what was heard ahead) and act."""
+    fired = time.monotonic()
+    after_end = (fired_at - utt.end_s) if fired_at is not None else 0.0
+    if d.has_hints and (d.sequential or not d.hearing.alive):
+        d._look()  # replay: one look per utterance, on this thread
+    d._thinking = True
+    d._publish()
+    t0 = time.perf_counter()
+    guess = None if d.sequential else d.hearing.take(utt, timeout_s=10.0)
+    try:
+        if guess is not None and guess.stopped:
+            return  # 'stop', acted on before the endpoint
+        t = guess.transcript if guess is not None and guess.transcript else None
+        t = t or d._transcribe(utt)
+    except Exception as exc:
+        d._error(f"I could not transcribe that: {exc}")
+        return
+    finally:
+        d._thinking = False
+    took = time.perf_counter() - t0
+    log.info("heard %.2f s in %.2f s: %r", utt.seconds, took, t.text)
+    with d._lock:
+        d.status.utterances += 1
+        d.status.latency_s["transcribe"] = round(t.compute_s, 3)
+        d.status.latency_s["endpoint_to_transcript"] = round(took, 3)
+    _act_on(d, t, utt, guess, (fired, after_end))
+
+
+def _act_on(d: Daemon, t: Transcript, utt: Utterance, guess: Guess | None, clock: tuple) -> None:
+    d.record.transcripts.append(t)
+    verdict = gate.judge(t, d.cfg.asr)
+    d.record.judgements.append(verdict)
+    d._note(heard=t.text)
+    line = f"heard {t.text!r} ({verdict.action}{': ' + verdict.reason if verdict.reason else ''})"
+    text = not_my_voice(d, t.text, utt, *clock)
+    if verdict.action == gate.DROP or not text:
+        why = verdict.reason if verdict.action == gate.DROP else "pfea's own voice"
+        log.info("ignored (%s): %r", why, t.text)
+        d.on_utterance(f"{line} | ignored: {why}")
+        return
+    if not d._busy.locked():
+        d._reply_clock = (clock[0], clock[1], line)
+    # An answer is taken as heard: asking back the answer to a question helps nobody.
+    unsure = verdict.action == gate.CONFIRM and not d.dialog.waiting
+    if unsure:
+        log.info("asking back (%s): %r", verdict.reason, t.text)
+    prepared = guess.prepared if guess is not None and text == t.text else None
+    if d.speech.speaking and not d._is_stop(text) and not d.dialog.waiting:
+        # other speech waits its turn: it runs once pfea has finished the sentence
+        def later() -> None:
+            d.speech.wait(d.cfg.tts.timeout_s)
+            d.submit(text, origin="voice", confirm=unsure, prepared=prepared)
+
+        threading.Thread(target=later, name="pfea-waiting", daemon=True).start()
+    else:
+        d.submit(text, origin="voice", confirm=unsure, prepared=prepared)
+    if d.sequential:
+        d._wait_turn(timeout_s=600.0)
+
+
+def not_my_voice(d: Daemon, text: str, utt: Utterance, fired: float, after_end: float) -> str:
+    """`text` less what pfea itself said while it was heard; '' when it was only pfea's
+    voice, or only filler heard over it. `fired`: time.monotonic() of the endpoint, which came
+    `after_end` seconds of stream after the utterance's end."""
+    if not d.cfg.audio.barge_in or d.sequential:
+        return text
+    end = fired - after_end
+    start = end - (utt.end_s - utt.start_s)
+    said = d.speech.played_between(start - d.cfg.audio.echo_tail_s, end)
+    if not said:
+        return text
+    # an answer may repeat the question's words ('the white one'): only longer runs are echo
+    answering = d.dialog.waiting
+    rest = own_words(text, said, min_run=3 if answering else 2, strict=not answering)
+    if rest != text:
+        log.info("heard over pfea's voice: %r -> %r", text, rest)
+    meaningful = set(words(rest)) - FILLER - (set() if answering else YES | NO)
+    return rest if meaningful or d._is_stop(rest) else ""
+
+
+def run_command(d: Daemon, text: str, confirm: bool = False, prepared: Any = None) -> None:
+    t0 = time.perf_counter()
+    try:
+        first = getattr(prepared, "first_reply", "")
+        steps = getattr(getattr(prepared, "plan", None), "steps", ())
+        d.replies.begin(first if steps and not confirm else "")
+        d._publish(force=True)
+        if confirm:
+            confirmed = d.dialog.confirm(text)
+            if confirmed is None:
+                d.report("Cancelled; nothing moved.")
+                d.record.results.append(False)
+                return
+            if confirmed != text:
+                log.info("corrected command: %s", confirmed)
+                with d._lock:
+                    d.status.command = confirmed
+                prepared = None
+            text = confirmed
+        kw: dict[str, Any] = {"ask": d.ask} if d._takes_ask else {}
+        if d._takes_prepared and prepared is not None:
+            kw["prepared"] = prepared
+        # an agent says when it starts acting (its plan); any other handler acts from the start
+        d._acting = not d._takes_prepared
+        d._publish(force=True)
+        ok = d.handler.handle(text, d.report, **kw)
+        d.record.results.append(bool(ok))
+        d.replies.end()
+        log.info(
+            "command %s after %.2f s: %s",
+            "succeeded" if ok else "failed",
+            time.perf_counter() - t0,
+            text,
+        )
+    except Exception as exc:  # the agent's failure is reported; the daemon goes on
+        log.debug("handler raised", exc_info=True)
+        d.record.results.append(False)
+        d._error(f"That failed: {exc}")
+    finally:
+        with d._lock:
+            d.status.latency_s["handle"] = round(time.perf_counter() - t0, 3)
+        d._acting = False
+        d._busy.release()
+        d._publish(force=True)
+
+
+def watchdog(d: Daemon) -> None:
+    """Threads that died are started again, a few times; then the daemon ends, loudly.
+    Never a daemon that accepts commands it will not run."""
+    if d.speech.revive():
+        _error_quiet(d, "the speech thread died and was restarted")
+    worker = d._worker
+    if worker is not None and not worker.is_alive() and d._busy.locked():
+        d._busy.release()  # the command thread died holding the lock
+        _error_quiet(d, "the command thread died; ready for the next command")
+    if d.speech.restarts > MAX_RESTARTS and not d.failure:
+        d.failure = f"the speech thread died {d.speech.restarts} times"
+        log.critical("%s; shutting down", d.failure)
+        d.shutdown()
+
+
+def _error_quiet(d: Daemon, message: str) -> None:
+    log.error("%s", message)
+    with d._lock:
+        d.status.errors += 1
+        d.status.last_error = message
