@@ -55,14 +55,14 @@ class AudioSettings:
     vad_margin_db: float = 4.0
     """With a VAD the trigger is this many dB above the noise (instead of threshold_margin_db):
     the VAD tells speech from noise, the energy only has to rise above it."""
-    speculate_after_s: float = 0.6
+    speculate_after_s: float = 0.4
     """Seconds into the trailing silence at which the audio so far is recognised and planned in
     the background, so the answer is ready when the endpoint fires; 0: off."""
     stop_check_after_s: float = 0.16
     """Seconds into the trailing silence of a short burst (at most stop_check_max_s loud) at
     which it is recognised early: a spoken 'stop' halts the arm without waiting for the
     endpoint; 0: off."""
-    stop_check_max_s: float = 1.2
+    stop_check_max_s: float = 0.8
     """Bursts loud for longer than this are not checked early for 'stop', seconds."""
     barge_in: bool = True
     """Keep listening while pfea speaks (echo-cancelled against what it plays): 'stop' cuts it
@@ -141,8 +141,9 @@ class TtsSettings:
     """Name of a voices/*.toml file."""
     voices_dir: str = ""
     """Directory with your own voices/*.toml files; empty: the voices pfea ships."""
-    speak_steps: bool = True
-    """Speak each step's result as the agent reports it (the final summary is always spoken)."""
+    speak_steps: bool = False
+    """Verbose: speak the plan and every step's result. Off: one acknowledgement ("Putting the
+    apple on the plate."), failures, a long task's halfway point, and one closing sentence."""
     fallback_voice: str = "espeak"
     """Voice used when the chosen one cannot be loaded; empty: none."""
     gap_s: float = 0.25
@@ -154,7 +155,8 @@ class TtsSettings:
 @dataclass(frozen=True)
 class DaemonSettings:
     socket_path: str = ""
-    """Unix control socket; empty: $XDG_RUNTIME_DIR/pfea.sock (or /tmp/pfea-$UID.sock)."""
+    """Unix control socket; empty: pfea.sock in a private directory of the user (0700):
+    /run/user/$UID/pfea where that exists, else /tmp/pfea-$UID."""
     scene: int = 5
     """Simulated scene the agent acts in (`pfea listen --scene`)."""
     seed: int = 0

@@ -12,7 +12,18 @@ from typing import Annotated, Any
 import typer
 from rich.markup import escape
 
-from pfea_cli.cli import agent, asr_bench, bench, calibrate, jaka, perception, sim, sim_bench, voice
+from pfea_cli.cli import (
+    agent,
+    asr_bench,
+    bench,
+    calibrate,
+    jaka,
+    latency_bench,
+    perception,
+    sim,
+    sim_bench,
+    voice,
+)
 from pfea_cli.cli import common as cli_common
 from pfea_cli.cli import config as config_cli
 
@@ -33,6 +44,7 @@ COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (
     ("config", config_cli.config_cmd),
     ("run", agent.run),
     ("asr-bench", asr_bench.asr_bench),
+    ("latency-bench", latency_bench.latency_bench),
     ("say", voice.say),
     ("devices", voice.devices),
     ("listen", voice.listen),

@@ -19,6 +19,7 @@ from __future__ import annotations
 import logging
 import queue
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -133,11 +134,13 @@ class Hearing:
                     guess.done.set()
 
     def _take_look(self) -> None:
+        t0 = time.perf_counter()
         try:
             if self._look is not None and self._ready():
                 self._look()
         finally:
             self._looked.set()
+            log.debug("looked in %.2f s", time.perf_counter() - t0)
 
     def _guess(self, ev: Event, guess: Guess) -> None:
         with self._lock:
@@ -145,7 +148,9 @@ class Hearing:
         if stale or ev.utterance is None:
             return
         self._looked.wait(LOOK_WAIT_S)
+        t0 = time.perf_counter()
         t = self._transcribe(ev.utterance)
+        log.debug("%s: heard %r in %.2f s", ev.kind, t.text, time.perf_counter() - t0)
         guess.transcript = t
         guess.verdict = self._judge(t)
         if guess.verdict.action == gate.DROP:
@@ -158,4 +163,6 @@ class Hearing:
             return
         if ev.kind == "speculate" and guess.verdict.action == gate.ACT and self._prepare:
             if self._ready():
+                t0 = time.perf_counter()
                 guess.prepared = self._prepare(t.text)
+                log.debug("prepared %r in %.2f s", t.text, time.perf_counter() - t0)

@@ -352,6 +352,16 @@ class Daemon:
             self._finish()
         return self.status
 
+    @property
+    def idle(self) -> bool:
+        """No command runs, nothing is being said or waits to be, no utterance under way."""
+        return (
+            not self._busy.locked()
+            and self.speech.wait(0)
+            and not self._thinking
+            and self.endpointer.state in (State.QUIET, State.CALIBRATING)
+        )
+
     def wait_idle(self, timeout_s: float = 60.0) -> bool:
         end = time.monotonic() + timeout_s
         while time.monotonic() < end:

@@ -19,6 +19,7 @@ import tempfile
 import time
 import zlib
 from pathlib import Path
+from typing import Any
 
 from pfea_cli.config import AsrSettings
 from pfea_cli.messages import AsrHints, Transcript, Utterance
@@ -173,7 +174,7 @@ class WhisperTranscriber:
         lang = self.settings.language
         language = "en" if self.english_only else (None if lang in ("", "auto") else lang)
         hints = hints or AsrHints()
-        extra = {}
+        extra: dict[str, Any] = {}
         if hints.hotwords and self.settings.hotwords and self.has_hotwords:
             extra["hotwords"] = hints.hotwords
         window = min(30, max(1, self.settings.window_s))

@@ -165,8 +165,10 @@ def test_second_daemon_on_the_same_socket_is_refused(tmp_path) -> None:
             control.ControlServer(sock, lambda msg: {})
     finally:
         server.close()
-    sock.write_text("")  # a stale file left by a crash is replaced
-    control.ControlServer(sock, lambda msg: {}).close()
+    sock.write_text("")  # a file that is not a socket is never deleted (issue 15, item 13)
+    with pytest.raises(control.ControlError, match="not a socket"):
+        control.ControlServer(sock, lambda msg: {})
+    assert sock.is_file()
 
 
 def test_speak_steps_off_speaks_only_the_summary(tmp_path) -> None:
