@@ -11,7 +11,6 @@ import logging
 import queue
 import threading
 import time
-import wave
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,44 +37,42 @@ class Source(Protocol):
 
 
 def read_wav(path: str | Path) -> tuple[np.ndarray, int]:
-    """Mono float32 samples and the file's rate (16-bit or 32-bit PCM, channels averaged)."""
+    """Mono float32 samples and the file's rate. Any format libsndfile reads (WAV 8/16/24/32-bit
+    and float, FLAC, OGG ...), channels averaged; a broken file is one AudioError line."""
+    import soundfile as sf
+
     p = Path(path)
     if not p.is_file():
-        raise AudioError(f"WAV file {p} not found")
+        raise AudioError(f"audio file {p} not found")
+    fix = "convert it with `ffmpeg -i IN -ac 1 -ar 16000 OUT.wav`"
+    if p.stat().st_size == 0:
+        raise AudioError(f"{p} is empty (0 bytes); record it again")
     try:
-        with wave.open(str(p), "rb") as w:
-            width, channels, rate = w.getsampwidth(), w.getnchannels(), w.getframerate()
-            raw = w.readframes(w.getnframes())
-    except (wave.Error, EOFError) as exc:
-        raise AudioError(
-            f"{p} is not a PCM WAV file ({exc}); convert it with "
-            f"`ffmpeg -i IN -ac 1 -ar 16000 OUT.wav`"
-        ) from None
-    kinds = {1: (np.uint8, 128.0, 128.0), 2: (np.int16, 0.0, 32768.0), 4: (np.int32, 0.0, 2**31)}
-    if width not in kinds:
-        raise AudioError(f"{p}: {8 * width}-bit samples are not supported; use 16-bit PCM")
-    dtype, offset, scale = kinds[width]
-    x = (np.frombuffer(raw, dtype=dtype).astype(np.float32) - offset) / scale
-    if channels > 1:
-        x = x.reshape(-1, channels).mean(axis=1)
-    return x.astype(np.float32), rate
+        data, rate = sf.read(str(p), dtype="float32", always_2d=True)
+    except (sf.LibsndfileError, RuntimeError, TypeError, ValueError, OverflowError) as exc:
+        reason = " ".join(str(exc).replace(f"Error opening {str(p)!r}: ", "").split())
+        reason = reason.rstrip(".") or type(exc).__name__
+        raise AudioError(f"{p} cannot be read as audio ({reason[:160]}); {fix}") from None
+    if not rate or rate <= 0:
+        raise AudioError(f"{p} says its sample rate is {rate} Hz; {fix}")
+    if data.size == 0:
+        raise AudioError(f"{p} holds no audio samples (empty or cut short); record it again")
+    x = data.mean(axis=1) if data.shape[1] > 1 else data[:, 0]
+    if not np.all(np.isfinite(x)):
+        raise AudioError(f"{p} holds samples that are not numbers (NaN/inf); {fix}")
+    return np.ascontiguousarray(x, dtype=np.float32), int(rate)
 
 
 def resample(samples: np.ndarray, src: int, dst: int) -> np.ndarray:
-    """Band-limited resampling (polyphase, via scipy when present, else linear interpolation)."""
-    if src == dst or len(samples) == 0:
-        return np.asarray(samples, dtype=np.float32)
-    try:
-        from math import gcd
+    """Band-limited resampling (soxr, high quality)."""
+    x = np.asarray(samples, dtype=np.float32)
+    if src == dst or len(x) == 0:
+        return x
+    if src <= 0 or dst <= 0:
+        raise AudioError(f"cannot resample {src} Hz -> {dst} Hz; rates must be positive")
+    import soxr
 
-        from scipy.signal import resample_poly
-
-        g = gcd(src, dst)
-        return resample_poly(samples, dst // g, src // g).astype(np.float32)
-    except ImportError:  # scipy comes with librosa/funasr; the fallback keeps pfea installable
-        n = round(len(samples) * dst / src)
-        t = np.arange(n) * (src / dst)
-        return np.interp(t, np.arange(len(samples)), samples).astype(np.float32)
+    return np.asarray(soxr.resample(x, src, dst, quality="HQ"), dtype=np.float32)
 
 
 def chunked(samples: np.ndarray, rate: int, chunk_s: float, start_s: float = 0.0):
@@ -162,6 +159,16 @@ def list_devices() -> list[DeviceInfo]:
     return out
 
 
+def reinitialize() -> None:
+    """Make PortAudio enumerate the devices again (after the sound server came back)."""
+    sd = sounddevice_module()
+    try:
+        sd._terminate()
+        sd._initialize()
+    except Exception as exc:  # PortAudio itself unusable: the next open says why
+        log.debug("re-initialising PortAudio: %s", exc)
+
+
 def sounddevice_module() -> Any:
     try:
         import sounddevice as sd
@@ -173,16 +180,31 @@ def sounddevice_module() -> Any:
 
 
 class MicSource:
-    """The microphone via `sounddevice.InputStream` (16 kHz mono float32, PortAudio callback)."""
+    """The microphone via `sounddevice.InputStream` (16 kHz mono float32, PortAudio callback).
 
-    def __init__(self, device: str = "", rate: int = 16000, chunk_s: float = 0.032) -> None:
+    A stream that stops delivering (PulseAudio killed or restarted, a USB microphone pulled) is
+    noticed after `stall_s`, reported through `on_state('lost' / 'back')`, and reopened with
+    back-off until the device returns; stream time goes on counting the samples delivered."""
+
+    def __init__(
+        self,
+        device: str = "",
+        rate: int = 16000,
+        chunk_s: float = 0.032,
+        stall_s: float = 2.0,
+        on_state: Any = None,
+    ) -> None:
         self.rate = rate
         self.device = device
         self.blocksize = max(1, round(chunk_s * rate))
+        self.stall_s = stall_s
+        self.on_state = on_state or (lambda state, detail: None)
         self._q: queue.Queue[np.ndarray | None] = queue.Queue()
         self._stream: Any = None
         self._closed = False
+        self._wake = threading.Event()
         self.overflows = 0
+        self.reopened = 0
 
     def _callback(self, indata: np.ndarray, frames: int, _time: Any, status: Any) -> None:
         if status and status.input_overflow:
@@ -202,6 +224,7 @@ class MicSource:
             )
             self._stream.start()
         except (sd.PortAudioError, ValueError) as exc:
+            self._stream = None
             raise AudioError(
                 f"cannot open input device {self.device or '(default)'!r}: {exc}; "
                 f"list devices with `pfea devices` and pass --device"
@@ -213,22 +236,62 @@ class MicSource:
         if self._stream is None:
             self.open()
         n = 0
+        last = time.monotonic()
         while True:
             try:
-                block = self._q.get(timeout=0.5)
+                block = self._q.get(timeout=0.25)
             except queue.Empty:
                 if self._closed:
                     return
+                if time.monotonic() - last > self.stall_s:
+                    self._recover(time.monotonic() - last)
+                    last = time.monotonic()
                 continue
             if block is None:
                 return
+            last = time.monotonic()
             yield AudioChunk(block, self.rate, start_s=n / self.rate)
             n += len(block)
+
+    def _recover(self, silent_s: float) -> None:
+        """Close the dead stream and open it again, waiting longer after each failure."""
+        lost = time.monotonic() - silent_s
+        detail = f"no audio from the input device for {silent_s:.1f} s"
+        log.error("%s; reopening it", detail)
+        self.on_state("lost", detail)
+        self._drop_stream()
+        delay = 0.5
+        while not self._closed:
+            try:
+                try:
+                    self.open()
+                except AudioError:
+                    reinitialize()  # the server came back as a new device: enumerate again
+                    self.open()
+                self.reopened += 1
+                self.on_state(
+                    "back", f"the input device is back after {time.monotonic() - lost:.0f} s"
+                )
+                return
+            except AudioError as exc:
+                log.info("input device still unavailable (%s); retrying in %.1f s", exc, delay)
+            self._wake.wait(delay)
+            delay = min(2 * delay, 8.0)
+
+    def _drop_stream(self) -> None:
+        stream, self._stream = self._stream, None
+        if stream is not None:
+            try:
+                stream.abort()
+                stream.close()
+            except Exception as exc:  # a dead server makes closing fail too
+                log.debug("closing the dead input stream: %s", exc)
 
     def close(self) -> None:
         if self._closed:
             return
         self._closed = True
+        self._wake.set()
         if self._stream is not None:
             try:
                 self._stream.stop()

@@ -78,8 +78,16 @@ class SpeakerSink:
     played; interrupt() cuts it short.
     """
 
-    def __init__(self, device: str = "", rate: int = 22050) -> None:
+    STALL_S = 1.0
+    """No callback for this long while there is audio to play: the stream is dead."""
+
+    def __init__(self, device: str = "", rate: int = 22050, on_state: Any = None) -> None:
         self.device = device
+        self.on_state = on_state or (lambda state, detail: None)
+        self._called_at = 0.0
+        self._failed_at: float | None = None
+        self._lost_at: float | None = None
+        self._backoff = 0.5
         self.rate = rate
         """Stream rate; speech at other rates is resampled (Piper and espeak-ng speak 22050)."""
         self._buf = np.zeros(0, dtype=np.float32)
@@ -89,6 +97,7 @@ class SpeakerSink:
         self._stream: Any = None
 
     def _callback(self, outdata: np.ndarray, frames: int, _time: Any, _status: Any) -> None:
+        self._called_at = time.monotonic()
         with self._lock:
             n = min(frames, len(self._buf))
             outdata[:n, 0] = self._buf[:n]
@@ -119,22 +128,61 @@ class SpeakerSink:
                 f"{exc}; list devices with `pfea devices`"
             ) from None
 
+    def _reopen(self) -> None:
+        """Open the stream, waiting out the back-off after a failure (then one quick error)."""
+        now = time.monotonic()
+        if self._failed_at is not None and now - self._failed_at < self._backoff:
+            raise AudioError(
+                f"the output device is unavailable; trying again in "
+                f"{self._backoff - (now - self._failed_at):.1f} s"
+            )
+        try:
+            try:
+                self._open()
+            except AudioError:
+                from pfea_cli.audio.capture import reinitialize
+
+                reinitialize()  # the sound server came back as a new device
+                self._open()
+        except AudioError:
+            self._failed_at, self._backoff = time.monotonic(), min(2 * self._backoff, 8.0)
+            raise
+        self._called_at = time.monotonic()
+        if self._lost_at is not None:
+            self.on_state("back", f"the output device is back after {now - self._lost_at:.0f} s")
+        self._failed_at, self._lost_at, self._backoff = None, None, 0.5
+
+    def _dead(self) -> None:
+        log.error("the output device stalled; reopening it")
+        stream, self._stream = self._stream, None
+        with self._lock:
+            self._buf = self._buf[:0]
+        if stream is not None:
+            try:
+                stream.abort()
+                stream.close()
+            except Exception as exc:  # a dead server makes closing fail too
+                log.debug("closing the dead output stream: %s", exc)
+        self._failed_at = self._lost_at = time.monotonic()
+        self.on_state("lost", "the output device stalled")
+        raise AudioError("the output device stalled; the sentence was dropped (reopening it)")
+
     def play(self, audio: AudioChunk) -> None:
         if self._stream is None:
-            self._open()
+            self._reopen()
         samples = resample(audio.samples, audio.rate, self.rate)
         self._stop.clear()
         with self._lock:
             self._buf = np.concatenate([self._buf, samples])
             self._drained.clear()
-        limit = time.monotonic() + audio.seconds + 10.0
+        started = time.monotonic()
         while not self._drained.wait(0.05):
-            if self._stop.is_set() or time.monotonic() > limit:
-                if not self._stop.is_set():
-                    log.warning("output device stalled; dropping the rest of the sentence")
+            if self._stop.is_set():
                 with self._lock:
                     self._buf = self._buf[:0]
                 return
+            if time.monotonic() - max(self._called_at, started) > self.STALL_S:
+                self._dead()
         # what left the buffer is still in the device's queue for this long
         self._stop.wait(float(self._stream.latency))
 

@@ -74,13 +74,16 @@ def _cfg(cfg: config_mod.Config, ahead: bool, window: int | None, model: str | N
 def _measure(cfg: Any, scene: int, clips: list) -> tuple[list[dict], dict]:
     from pfea_cli.audio.playback import WavSink
     from pfea_cli.bench import latency as bench
-    from pfea_cli.cli.voice import _agent
+    from pfea_cli.daemon.build import open_handler
     from pfea_cli.daemon.loop import Daemon
+    from pfea_cli.rigs.open import OpenError
+    from pfea_cli.sim.banner import quiet_stdout
     from pfea_cli.speech.asr import build_transcriber
     from pfea_cli.speech.tts import open_speaker
 
     probe = bench.Probe()
-    session = _agent(cfg, scene, cfg.daemon.seed)
+    with quiet_stdout(), cli_common.user_errors(OpenError):
+        session = open_handler(cfg, scene, cfg.daemon.seed)
     handler = probe.handler(session)
     holder: dict[str, Any] = {}
     source = bench.PacedSource(clips, lambda: holder["d"].idle, cfg.audio.chunk_s)

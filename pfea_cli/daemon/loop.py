@@ -6,12 +6,9 @@ The audio loop never waits for the arm: commands run on a worker thread, replies
 a queue, and the microphone keeps being read, so a spoken "stop" reaches `handler.stop()` while
 the arm moves. Any single failure is spoken and logged, and the loop goes on listening.
 
-The 2 s of silence that end an utterance are not idle (daemon/hearing.py): the camera frame is
-taken when speech starts, a short burst is checked for "stop" at once, and the audio so far is
-recognised, planned and its first reply synthesised in the background, so the answer starts as
-the endpoint fires. With `[audio] barge_in` the microphone stays open while pfea speaks: what
-is heard then is compared with what pfea said (its own voice is never a command), "stop" cuts
-it short, and other speech waits its turn.
+The 2 s of silence that end an utterance are spent hearing ahead (daemon/hearing.py), and with
+`[audio] barge_in` the microphone stays open while pfea speaks (daemon/turns.py: its own voice
+is never a command, "stop" cuts it short, other speech waits its turn).
 
 Before a transcript becomes a command it passes the confidence gate (speech/gate.py): noise and
 made-up text are dropped, an unsure transcript is asked back ("Did you mean: ...?"). Questions
@@ -97,27 +94,51 @@ class Daemon:
         self.record = Record(keep=None if sequential else LISTEN_KEEP)
         self.speech = SpeechQueue(speaker, sink, self._on_speaking, self._on_speech_error)
         self.replies = Replies(self.speech.say, cfg.tts.speak_steps)
-        self.hearing = Hearing(
+        self.hearing = self._hearing_ahead()
+        self.dialog = self._dialog()
+        for end in (source, sink):  # a microphone or speaker that can go away and come back
+            if hasattr(end, "on_state"):
+                end.on_state = self.audio_state
+        self.control = ControlServer(socket_path, self.dispatch) if socket_path else None
+
+    def _hearing_ahead(self) -> Hearing:
+        return Hearing(
             self._transcribe,
-            lambda t: gate.judge(t, cfg.asr),
+            lambda t: gate.judge(t, self.cfg.asr),
             self._is_stop,
             lambda text: self.stop_motion("voice"),
-            look=self._look if hints else None,
-            prepare=self._prepare if hasattr(handler, "prepare") else None,
+            look=self._look if self.has_hints else None,
+            prepare=(lambda text: turns.prepare(self, text))
+            if hasattr(self.handler, "prepare")
+            else None,
             ready=lambda: not self._busy.locked() and not self.sequential,
         )
-        self.dialog = Dialog(
+
+    def _dialog(self) -> Dialog:
+        return Dialog(
             say=self.speech.say,
             wait_said=self.speech.wait,
-            answer_timeout_s=cfg.daemon.ask_timeout_s,
-            say_timeout_s=cfg.tts.timeout_s,
+            answer_timeout_s=self.cfg.daemon.ask_timeout_s,
+            say_timeout_s=self.cfg.tts.timeout_s,
             hearing=self._hearing,
             ended=lambda: (
                 self._shutdown.is_set() or (self._source_done.is_set() and not self._thinking)
             ),
             on_question=self._on_question,
         )
-        self.control = ControlServer(socket_path, self.dispatch) if socket_path else None
+
+    def audio_state(self, state: str, detail: str) -> None:
+        """The microphone or speaker was lost ('lost') or came back ('back')."""
+        turns.audio_state(self, state, detail)
+
+    def _wait_turn(self, timeout_s: float) -> None:
+        turns.wait_turn(self, timeout_s)
+
+    def _error_quiet(self, message: str) -> None:
+        log.error("%s", message)
+        with self._lock:
+            self.status.errors += 1
+            self.status.last_error = message
 
     # -- status ----------------------------------------------------------------------------------
 
@@ -170,15 +191,7 @@ class Daemon:
     # -- speech callbacks (speech thread) ------------------------------------------------------
 
     def _on_speaking(self, speaking: bool) -> None:
-        clock, self._reply_clock = (self._reply_clock, None) if speaking else (None, None)
-        if clock is not None:
-            fired, after_end, line = clock
-            waited = time.monotonic() - fired
-            with self._lock:
-                self.status.latency_s["endpoint_to_reply"] = round(waited, 3)
-                self.status.latency_s["speech_end_to_reply"] = round(waited + after_end, 3)
-            self.on_utterance(f"{line} | first reply {waited + after_end:.2f} s after speech")
-        self._publish()
+        turns.on_speaking(self, speaking)
 
     def _on_speech_error(self, message: str) -> None:
         with self._lock:
@@ -295,29 +308,12 @@ class Daemon:
         """The camera frame for the utterance being spoken (its labels bias the ASR)."""
         self._labels = list(self.hints())
 
-    def _prepare(self, text: str) -> Any:
-        prepared = self.handler.prepare(text)  # type: ignore[attr-defined]
-        first = getattr(prepared, "first_reply", "")
-        if first:
-            self.speech.prepare(first)
-        return prepared
-
     def hear(self, utt: Utterance, fired_at: float | None = None) -> None:
         """One endpointed utterance (`fired_at`: the stream time the endpoint fired)."""
         turns.hear(self, utt, fired_at)
 
     def warm_up(self) -> None:
         turns.warm_up(self)
-
-    def _wait_turn(self, timeout_s: float) -> None:
-        """Replay: let the command and its replies finish before reading on, or, when it asks a
-        question, until the question has been said (the next utterance is the answer)."""
-        end = time.monotonic() + timeout_s
-        while time.monotonic() < end:
-            if self.dialog.waiting and self.speech.wait(0.05):
-                return
-            if self.wait_idle(timeout_s=0.05):
-                return
 
     def run(self, exit_at_end: bool = True) -> Status:
         """Listen until shutdown() (or, with `exit_at_end`, until the source runs out and every

@@ -9,7 +9,9 @@ from typing import Any
 @dataclass
 class Status:
     state: str = "starting"
-    """calibrating / listening / hearing / thinking / acting / speaking / stopped."""
+    """calibrating / listening / hearing / thinking / acting / speaking / asking / stopped."""
+    audio: str = "ok"
+    """'ok', or what went wrong with the microphone or speaker (being reopened)."""
     noise_dbfs: float | None = None
     threshold_dbfs: float | None = None
     level_dbfs: float = -120.0

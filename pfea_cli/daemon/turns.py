@@ -167,19 +167,59 @@ def watchdog(d: Daemon) -> None:
     """Threads that died are started again, a few times; then the daemon ends, loudly.
     Never a daemon that accepts commands it will not run."""
     if d.speech.revive():
-        _error_quiet(d, "the speech thread died and was restarted")
+        d._error_quiet("the speech thread died and was restarted")
     worker = d._worker
     if worker is not None and not worker.is_alive() and d._busy.locked():
         d._busy.release()  # the command thread died holding the lock
-        _error_quiet(d, "the command thread died; ready for the next command")
+        d._error_quiet("the command thread died; ready for the next command")
     if d.speech.restarts > MAX_RESTARTS and not d.failure:
         d.failure = f"the speech thread died {d.speech.restarts} times"
         log.critical("%s; shutting down", d.failure)
         d.shutdown()
 
 
-def _error_quiet(d: Daemon, message: str) -> None:
-    log.error("%s", message)
-    with d._lock:
-        d.status.errors += 1
-        d.status.last_error = message
+def audio_state(d: Daemon, state: str, detail: str) -> None:
+    """The microphone or speaker was lost ('lost') or came back ('back')."""
+    if state == "lost":
+        d._error_quiet(detail)
+        d._note(audio=detail)
+        return
+    log.warning("%s", detail)
+    was = d.status.audio
+    d._note(audio="ok")
+    if was != "ok":
+        d.speech.say("Sorry, I lost the sound device for a moment. I'm listening again.")
+
+
+def wait_turn(d: Daemon, timeout_s: float) -> None:
+    """Replay: let the command and its replies finish before reading on, or, when it asks a
+    question, until the question has been said (the next utterance is the answer)."""
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if d.dialog.waiting and d.speech.wait(0.05):
+            return
+        if d.wait_idle(timeout_s=0.05):
+            return
+
+
+def prepare(d: Daemon, text: str) -> Any:
+    """Plan `text` ahead and synthesise its first reply (the hearing thread, before the end)."""
+    prepared = d.handler.prepare(text)  # type: ignore[attr-defined]
+    first = getattr(prepared, "first_reply", "")
+    if first:
+        d.speech.prepare(first)
+    return prepared
+
+
+def on_speaking(d: Daemon, speaking: bool) -> None:
+    """The speech thread starts or stops playing: the first reply after an endpoint closes
+    its latency clock and its utterance's log line."""
+    clock, d._reply_clock = (d._reply_clock, None) if speaking else (None, None)
+    if clock is not None:
+        fired, after_end, line = clock
+        waited = time.monotonic() - fired
+        with d._lock:
+            d.status.latency_s["endpoint_to_reply"] = round(waited, 3)
+            d.status.latency_s["speech_end_to_reply"] = round(waited + after_end, 3)
+        d.on_utterance(f"{line} | first reply {waited + after_end:.2f} s after speech")
+    d._publish()

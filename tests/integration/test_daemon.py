@@ -66,7 +66,7 @@ def test_replay_runs_each_command_and_speaks_the_replies(tmp_path) -> None:
     assert status.state == "stopped" and status.errors == 0
     said, rate = read_wav(tmp_path / "said.wav")
     heard = whisper("tiny.en").transcribe(utterance(resample(said, rate, 16000))).text
-    assert stems("apple", "fruits", "plate") <= stems(heard), heard
+    assert stems("fruits", "plate") <= stems(heard), heard  # say less: the summary only
 
 
 def test_spoken_stop_halts_the_motion_and_socket_drives_the_daemon(tmp_path) -> None:

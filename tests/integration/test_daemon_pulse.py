@@ -11,7 +11,7 @@ import time
 
 from pfea_cli.audio.capture import MicSource
 from pfea_cli.audio.playback import SpeakerSink
-from pfea_cli.config import Config, DaemonSettings
+from pfea_cli.config import Config, DaemonSettings, TtsSettings
 from pfea_cli.daemon.loop import Daemon
 from tests.support.cli import cli
 from tests.support.voice import PULSE_DEVICE as DEVICE
@@ -27,7 +27,12 @@ from tests.support.voice import (
 
 
 def start(tmp_path, handler) -> tuple[Daemon, threading.Thread, Config]:
-    cfg = Config(daemon=DaemonSettings(socket_path=str(tmp_path / "pfea.sock")))
+    # verbose: every step spoken into the sink the microphone records, so more of pfea's own
+    # voice to be taken for a command if the daemon did
+    cfg = Config(
+        daemon=DaemonSettings(socket_path=str(tmp_path / "pfea.sock")),
+        tts=TtsSettings(speak_steps=True),
+    )
     d = Daemon(
         cfg,
         MicSource(DEVICE).open(),
