@@ -67,6 +67,9 @@ class AudioSettings:
     barge_in: bool = True
     """Keep listening while pfea speaks (echo-cancelled against what it plays): 'stop' cuts it
     short, other speech waits its turn, pfea's own words are never taken as a command."""
+    echo_margin_db: float = 6.0
+    """While pfea speaks, the user's voice must be this many dB above what the echo canceller
+    leaves of pfea's own voice to count as speech."""
     echo_cancel: str = "speex"
     """Echo canceller for barge_in: 'speex' (pyaec's port of speexdsp, in its wheel) or 'none'
     (pfea's own words are still recognised and discarded by their text)."""

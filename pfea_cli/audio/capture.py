@@ -205,11 +205,24 @@ class MicSource:
         self._wake = threading.Event()
         self.overflows = 0
         self.reopened = 0
+        self._counted = 0
+        from pfea_cli.audio.echo import SteadyClock  # echo.py imports this module
 
-    def _callback(self, indata: np.ndarray, frames: int, _time: Any, status: Any) -> None:
+        self.clock = SteadyClock(rate)
+
+    def _callback(self, indata: np.ndarray, frames: int, when: Any, status: Any) -> None:
         if status and status.input_overflow:
             self.overflows += 1
+        # when the block's first sample was captured (for the echo canceller's reference)
+        self.clock.tick(
+            self._counted, time.monotonic() + when.inputBufferAdcTime - when.currentTime
+        )
+        self._counted += frames
         self._q.put(indata[:, 0].copy())
+
+    def captured_at(self, stream_s: float) -> float:
+        """time.monotonic() at which the sample at stream time `stream_s` was captured."""
+        return self.clock.at(stream_s * self.rate)
 
     def open(self) -> MicSource:
         sd = sounddevice_module()

@@ -105,6 +105,7 @@ class Endpointer:
         self._resume_len = 0
         self._voiced_at = -1e9
         self._closure_ok = False
+        self._echo: float | None = None
         self._events: list[Event] = []
         self._sent: set[str] = set()
         self.segment = 0
@@ -137,8 +138,11 @@ class Endpointer:
 
     # -- feeding ---------------------------------------------------------------------------------
 
-    def feed(self, chunk: AudioChunk) -> list[Utterance]:
-        """Add one chunk; return the utterances it completed (usually none)."""
+    def feed(self, chunk: AudioChunk, echo_dbfs: float | None = None) -> list[Utterance]:
+        """Add one chunk; return the utterances it completed (usually none). `echo_dbfs`: the
+        level of pfea's own voice left in this chunk after echo cancellation; while it plays,
+        only sound `echo_margin_db` above it counts (the gate rises over the echo)."""
+        self._echo = echo_dbfs
         if chunk.rate != self.rate:
             raise ValueError(
                 f"chunk rate {chunk.rate} Hz != audio.rate {self.rate} Hz; resample before feeding"
@@ -188,6 +192,8 @@ class Endpointer:
         if self.state is State.CALIBRATING:
             self._calibrate(frame, level)
             return None
+        if self._echo is not None:  # pfea is speaking: its residual echo is the floor now
+            level = min(level, level - (self._echo + s.echo_margin_db - self.threshold_dbfs))
         if self.state is State.QUIET:
             self._quiet(frame, t, level, voiced and level > self.threshold_dbfs)
             return None

@@ -12,6 +12,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from pfea_cli.audio.capture import AudioError, device_arg, resample, sounddevice_module
+from pfea_cli.audio.echo import SteadyClock
 from pfea_cli.messages import AudioChunk
 
 log = logging.getLogger(__name__)
@@ -78,12 +79,16 @@ class SpeakerSink:
     played; interrupt() cuts it short.
     """
 
-    STALL_S = 1.0
+    STALL_S = 3.0
     """No callback for this long while there is audio to play: the stream is dead."""
 
     def __init__(self, device: str = "", rate: int = 22050, on_state: Any = None) -> None:
         self.device = device
         self.on_state = on_state or (lambda state, detail: None)
+        self.reference: Any = None
+        """An audio.echo.Reference that is told what was played and when (for barge-in)."""
+        self._frames = 0
+        self._clock = SteadyClock(rate)
         self._called_at = 0.0
         self._failed_at: float | None = None
         self._lost_at: float | None = None
@@ -96,8 +101,8 @@ class SpeakerSink:
         self._stop = threading.Event()
         self._stream: Any = None
 
-    def _callback(self, outdata: np.ndarray, frames: int, _time: Any, _status: Any) -> None:
-        self._called_at = time.monotonic()
+    def _callback(self, outdata: np.ndarray, frames: int, when: Any, _status: Any) -> None:
+        self._called_at = now = time.monotonic()
         with self._lock:
             n = min(frames, len(self._buf))
             outdata[:n, 0] = self._buf[:n]
@@ -105,6 +110,12 @@ class SpeakerSink:
             self._buf = self._buf[n:]
             if not len(self._buf):
                 self._drained.set()
+        if self.reference is not None:
+            # the block is heard when it reaches the DAC, a device latency from now
+            self._clock.tick(self._frames, now + when.outputBufferDacTime - when.currentTime)
+            if n:
+                self.reference.add(self._clock.at(self._frames), outdata[:n, 0])
+        self._frames += frames
 
     def _open(self) -> None:
         sd = sounddevice_module()

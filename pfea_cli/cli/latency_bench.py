@@ -75,6 +75,7 @@ def _measure(cfg: Any, scene: int, clips: list) -> tuple[list[dict], dict]:
     from pfea_cli.audio.playback import WavSink
     from pfea_cli.bench import latency as bench
     from pfea_cli.daemon.build import open_handler
+    from pfea_cli.daemon import turns
     from pfea_cli.daemon.loop import Daemon
     from pfea_cli.rigs.open import OpenError
     from pfea_cli.sim.banner import quiet_stdout
@@ -98,7 +99,7 @@ def _measure(cfg: Any, scene: int, clips: list) -> tuple[list[dict], dict]:
         hints=session.hints,
     )
     holder["d"] = d
-    d.warm_up()
+    turns.warm_up(d)
     probe.hear(d)
     d.run()
     rows = bench.turn_times(probe, source, clips)

@@ -51,7 +51,8 @@ def build_daemon(
     """Load the speech engines and wire every stage to `handler` (an agent session, or any
     CommandHandler). Engines are loaded here, once, before the first word is heard."""
     from pfea_cli.audio.capture import MicSource, WavSource
-    from pfea_cli.audio.playback import WavSink, default_sink
+    from pfea_cli.audio.echo import Reference
+    from pfea_cli.audio.playback import SpeakerSink, WavSink, default_sink
     from pfea_cli.speech.asr import build_transcriber
     from pfea_cli.speech.tts import open_speaker
 
@@ -72,6 +73,10 @@ def build_daemon(
             source = MicSource(cfg.audio.device, cfg.audio.rate, cfg.audio.chunk_s)
             source.open()
         sink = default_sink(cfg.audio.output_device, wiring.out, gap_s=cfg.tts.gap_s)
+        if isinstance(sink, SpeakerSink) and cfg.audio.barge_in and cfg.audio.echo_cancel != "none":
+            # played at the microphone's rate, so what is played is the canceller's reference
+            sink = SpeakerSink(cfg.audio.output_device, rate=cfg.audio.rate)
+            sink.reference = Reference(cfg.audio.rate)
     hints = getattr(handler, "hints", None)
     return Daemon(
         cfg,

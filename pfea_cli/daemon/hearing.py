@@ -6,6 +6,8 @@ one background thread, driven by the endpointer's events:
     start        speech began: take the camera frame now (the scene vocabulary biases the ASR,
                  and the same look serves the command: perception once per command)
     stop-check   a short burst has been quiet for a moment: recognise it; 'stop' acts at once
+    spot         pfea is talking (barge-in): the last second or so, recognised for 'stop' with
+                 pfea's own words taken out, whether or not the echo canceller isolated it
     speculate    quiet for `speculate_after_s`: recognise, judge, plan the command and
                  synthesise the first reply, so all is ready when the endpoint fires
 
@@ -80,6 +82,7 @@ class Hearing:
         self._guesses: dict[tuple[tuple[float, float], str], Guess] = {}
         self._segment = 0
         self._looked = threading.Event()
+        self._spotting = threading.Event()
         self._thread = threading.Thread(target=self._run, name="pfea-hearing", daemon=True)
         self._thread.start()
 
@@ -89,6 +92,12 @@ class Hearing:
 
     def on_event(self, ev: Event) -> None:
         """From the audio thread: queue the work an endpointer event calls for."""
+        if ev.kind == "spot":  # listening for 'stop' while pfea talks: one at a time
+            if self._spotting.is_set():
+                return
+            self._spotting.set()
+            self._jobs.put((ev, None))
+            return
         with self._lock:
             self._segment = max(self._segment, ev.segment)
             guess = None
@@ -123,6 +132,8 @@ class Hearing:
             try:
                 if ev.kind == "start":
                     self._take_look()
+                elif ev.kind == "spot":
+                    self._spot(ev)
                 elif guess is not None:
                     self._guess(ev, guess)
             except Exception as exc:  # a failed guess only means the endpoint does the work
@@ -132,6 +143,16 @@ class Hearing:
             finally:
                 if guess is not None:
                     guess.done.set()
+
+    def _spot(self, ev: Event) -> None:
+        try:
+            if ev.utterance is not None:
+                t = self._transcribe(ev.utterance)
+                if self._is_stop(t.text):
+                    log.info("stop heard while pfea spoke: %r", t.text)
+                    self._on_stop(t.text)
+        finally:
+            self._spotting.clear()
 
     def _take_look(self) -> None:
         t0 = time.perf_counter()

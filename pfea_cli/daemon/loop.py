@@ -21,6 +21,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -40,7 +41,7 @@ from pfea_cli.daemon.replies import Replies
 from pfea_cli.daemon.status import Status
 from pfea_cli.language.bias import asr_hints
 from pfea_cli.language.dialog import is_stop
-from pfea_cli.messages import Transcript, Utterance
+from pfea_cli.messages import AudioChunk, Transcript, Utterance
 from pfea_cli.speech import gate
 from pfea_cli.speech.asr import Transcriber
 from pfea_cli.speech.tts import Speaker, SpeechQueue
@@ -96,16 +97,17 @@ class Daemon:
         self.replies = Replies(self.speech.say, cfg.tts.speak_steps)
         self.hearing = self._hearing_ahead()
         self.dialog = self._dialog()
-        for end in (source, sink):  # a microphone or speaker that can go away and come back
-            if hasattr(end, "on_state"):
-                end.on_state = self.audio_state
+        turns.watch_devices(self)
+        self.echo = turns.echo_canceller(self)
+        self.recent_audio: deque[AudioChunk] = deque()
+        self.spotted_at = -1e9
         self.control = ControlServer(socket_path, self.dispatch) if socket_path else None
 
     def _hearing_ahead(self) -> Hearing:
         return Hearing(
             self._transcribe,
             lambda t: gate.judge(t, self.cfg.asr),
-            self._is_stop,
+            lambda text: turns.stop_heard(self, text),
             lambda text: self.stop_motion("voice"),
             look=self._look if self.has_hints else None,
             prepare=(lambda text: turns.prepare(self, text))
@@ -312,9 +314,6 @@ class Daemon:
         """One endpointed utterance (`fired_at`: the stream time the endpoint fired)."""
         turns.hear(self, utt, fired_at)
 
-    def warm_up(self) -> None:
-        turns.warm_up(self)
-
     def run(self, exit_at_end: bool = True) -> Status:
         """Listen until shutdown() (or, with `exit_at_end`, until the source runs out and every
         command and reply is done)."""
@@ -327,7 +326,11 @@ class Daemon:
                     break
                 if hold:
                     self.endpointer.hold(self.speech.speaking)
-                for utt in self.endpointer.feed(chunk):
+                elif self.echo is not None:
+                    chunk = self.echo.cancel(chunk, self.source.captured_at(chunk.start_s))  # type: ignore[attr-defined]
+                turns.spot_stop(self, chunk)
+                echo = self.echo.residual_dbfs if self.echo is not None else None
+                for utt in self.endpointer.feed(chunk, echo):
                     self.hear(utt, fired_at=chunk.start_s + chunk.seconds)
                 for ev in self.endpointer.take_events():
                     if not self.sequential:

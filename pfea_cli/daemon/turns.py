@@ -10,9 +10,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pfea_cli.audio.echo import open_canceller
+from pfea_cli.audio.endpoint import Event
 from pfea_cli.daemon.hearing import Guess
 from pfea_cli.language.dialog import FILLER, FIXED_PHRASES, NO, YES, own_words, words
-from pfea_cli.messages import Transcript, Utterance
+from pfea_cli.messages import AudioChunk, Transcript, Utterance
 from pfea_cli.speech import gate
 
 if TYPE_CHECKING:
@@ -113,6 +115,9 @@ def not_my_voice(d: Daemon, text: str, utt: Utterance, fired: float, after_end: 
     rest = own_words(text, said, min_run=3 if answering else 2, strict=not answering)
     if rest != text:
         log.info("heard over pfea's voice: %r -> %r", text, rest)
+    mine = len(words(text)) - len(words(rest))
+    if not answering and mine >= len(words(text)) / 2 and not d._is_stop(rest):
+        return ""  # mostly pfea's own words: what is left is its voice misheard
     meaningful = set(words(rest)) - FILLER - (set() if answering else YES | NO)
     return rest if meaningful or d._is_stop(rest) else ""
 
@@ -223,3 +228,51 @@ def on_speaking(d: Daemon, speaking: bool) -> None:
             d.status.latency_s["speech_end_to_reply"] = round(waited + after_end, 3)
         d.on_utterance(f"{line} | first reply {waited + after_end:.2f} s after speech")
     d._publish()
+
+
+def echo_canceller(d: Daemon) -> Any:
+    """Barge-in over a speaker that reports what it plays and a microphone that knows when it
+    heard: cancel the echo (else pfea's own words are still taken out by their text)."""
+    reference = getattr(d.sink, "reference", None)
+    if not d.cfg.audio.barge_in or not callable(getattr(d.source, "captured_at", None)):
+        return None
+    return open_canceller(d.cfg.audio.echo_cancel, reference)
+
+
+def watch_devices(d: Daemon) -> None:
+    """A microphone or speaker that can go away and come back tells the daemon."""
+    for end in (d.source, d.sink):
+        if hasattr(end, "on_state"):
+            end.on_state = d.audio_state
+
+
+def stop_heard(d: Daemon, text: str) -> bool:
+    """'stop' in what was heard, once pfea's own words of the last seconds are taken out."""
+    if d._is_stop(text):
+        return True
+    now = time.monotonic()
+    said = d.speech.played_between(now - 4.0, now)
+    return bool(said) and d._is_stop(own_words(text, said, strict=True))
+
+
+SPOT_WINDOW_S = 1.5
+"""While pfea talks, this much of the latest audio is recognised for 'stop' ..."""
+SPOT_EVERY_S = 0.4
+"""... this often (one recognition at a time)."""
+
+
+def spot_stop(d: Daemon, chunk: AudioChunk) -> None:
+    """Barge-in: while pfea speaks, listen for 'stop' in the latest audio every few tenths of
+    a second, not only when an utterance ends (pfea's voice may hide the pause after it)."""
+    if not d.cfg.audio.barge_in or d.sequential:
+        return
+    recent = d.recent_audio
+    recent.append(chunk)
+    while sum(len(c.samples) for c in recent) > SPOT_WINDOW_S * chunk.rate:
+        recent.popleft()
+    if not d.speech.speaking or chunk.start_s - d.spotted_at < SPOT_EVERY_S:
+        return
+    d.spotted_at = chunk.start_s
+    samples = np.concatenate([c.samples for c in recent])
+    utt = Utterance(samples, chunk.rate, recent[0].start_s, chunk.start_s + chunk.seconds)
+    d.hearing.on_event(Event("spot", utt, d.endpointer.segment))

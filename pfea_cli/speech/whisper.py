@@ -180,7 +180,9 @@ class WhisperTranscriber:
         window = min(30, max(1, self.settings.window_s))
         if window < 30:
             extra["chunk_length"] = window
-            extra["max_new_tokens"] = round(self.settings.tokens_per_s * utterance.seconds) + 8
+            # per window; Whisper holds 448 tokens, up to 224 of them the prompt (the hints)
+            per_window = min(utterance.seconds, window)
+            extra["max_new_tokens"] = min(220, round(self.settings.tokens_per_s * per_window) + 8)
         t0 = time.perf_counter()
         try:
             segments, info = self.model.transcribe(

@@ -69,7 +69,9 @@ def test_header_rate_zero_empty_and_header_only_are_one_line(tmp_path) -> None:
 )
 def test_formats_users_record_are_read(tmp_path, fmt, subtype) -> None:
     path = tmp_path / f"x.{fmt.lower()}"
-    sf.write(str(path), np.stack([tone(rate=44100)] * 2, axis=1), 44100, format=fmt, subtype=subtype)
+    sf.write(
+        str(path), np.stack([tone(rate=44100)] * 2, axis=1), 44100, format=fmt, subtype=subtype
+    )
     x, rate = read_wav(path)
     assert rate == 44100 and abs(len(x) - 44100) < 2000
     y = resample(x, rate, RATE)
