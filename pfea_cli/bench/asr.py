@@ -46,6 +46,14 @@ PARAPHRASES: tuple[tuple[int, str], ...] = (
     (11, "Put the stapler into the box"),
 )
 """(scene, text): things people say that are not the paper's wording."""
+GARBLED: tuple[tuple[str, float], ...] = (
+    ("Pudiple on a plate.", -0.83),
+    ("Put the apple on the plate.", -0.31),
+    ("Put the pear on the plate.", -0.62),
+    ("Stop.", -0.40),
+)
+"""(transcript, avg log-prob) seen over the null sink: 'Put the apple on the plate' heard as
+'Pudiple on a plate.' with log-prob -0.83, above the -1.0 ask threshold; and clean ones."""
 QUICK = ("p04", "p05", "p06", "x01", "x04", "x07")
 """Command ids of `--quick`."""
 
@@ -354,3 +362,15 @@ def iter_table(rows: Sequence[Row]) -> Iterator[Row]:
     yield from rows
     yield combine(rows, True)
     yield combine(rows, False)
+
+
+def gate_examples(cfg: Config) -> list[tuple[str, float, str, str]]:
+    """What the gate does with GARBLED: (text, log-prob, action, reason)."""
+    from pfea_cli.messages import Transcript
+
+    out = []
+    for text, lp in GARBLED:
+        t = Transcript(text, "example", "en", avg_logprob=lp, no_speech_prob=0.01)
+        j = gate.judge(t, cfg.asr)
+        out.append((text, lp, j.action, j.reason))
+    return out

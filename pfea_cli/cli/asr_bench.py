@@ -89,9 +89,11 @@ def asr_bench(
                 live.update(escape(line))
 
             rows = bench.run(cfg, transcriber, commands, voices, snr, noise, cache_dir, progress)
+    examples = bench.gate_examples(cfg)
     if as_json:
         out = [r.to_json() for r in bench.iter_table(rows)]
-        typer.echo(json.dumps({"model": cfg.asr.model, "noise": noise, "rows": out}))
+        gates = [{"text": t, "avg_logprob": lp, "gate": a, "reason": r} for t, lp, a, r in examples]
+        typer.echo(json.dumps({"model": cfg.asr.model, "noise": noise, "rows": out, "gate": gates}))
         return
     console.print(
         f"{len(commands)} commands, {cfg.asr.engine} {escape(cfg.asr.model)}, {noise} noise, "
@@ -100,6 +102,9 @@ def asr_bench(
         "no steps, nothing moved; asked (ok) = asked back (and a yes would be right)"
     )
     console.print(_table(bench.iter_table(rows)))
+    for text, lp, action, reason in examples:
+        why = f" ({escape(reason)})" if reason else ""
+        console.print(f"gate: {escape(text)!s} at log-prob {lp:.2f} -> {action}{why}")
     if show_misheard:
         _print_misheard(rows)
 

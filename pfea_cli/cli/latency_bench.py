@@ -74,8 +74,8 @@ def _cfg(cfg: config_mod.Config, ahead: bool, window: int | None, model: str | N
 def _measure(cfg: Any, scene: int, clips: list) -> tuple[list[dict], dict]:
     from pfea_cli.audio.playback import WavSink
     from pfea_cli.bench import latency as bench
-    from pfea_cli.daemon.build import open_handler
     from pfea_cli.daemon import turns
+    from pfea_cli.daemon.build import open_handler
     from pfea_cli.daemon.loop import Daemon
     from pfea_cli.rigs.open import OpenError
     from pfea_cli.sim.banner import quiet_stdout

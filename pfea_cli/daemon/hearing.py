@@ -164,8 +164,8 @@ class Hearing:
             log.debug("looked in %.2f s", time.perf_counter() - t0)
 
     def _guess(self, ev: Event, guess: Guess) -> None:
-        with self._lock:
-            stale = ev.segment < self._segment
+        with self._lock:  # speech went on since: the guess is wasted work (a stop never is)
+            stale = ev.segment < self._segment and ev.kind == "speculate"
         if stale or ev.utterance is None:
             return
         self._looked.wait(LOOK_WAIT_S)

@@ -1,7 +1,8 @@
 """Confidence and hallucination guard: what to do with a transcript before anything moves.
 
     drop     noise, or text the engine made up (Whisper's "Thank you." on silence): no command
-    confirm  probably speech, but the engine was unsure: ask "Did you mean: ...?" first
+    confirm  probably speech, but the engine was unsure, or the text is garbled (no verb the
+             grammar knows, a word that is none): ask "Did you mean: ...?" first
     act      hand it to the agent
 
 Whisper reports an average token log-probability, a no-speech probability and a compression
@@ -54,4 +55,24 @@ def judge(t: Transcript, s: AsrSettings) -> Judgement:
         )
     if t.avg_logprob is not None and t.avg_logprob < s.confirm_logprob:
         return Judgement(CONFIRM, f"unsure (log-prob {t.avg_logprob:.2f})")
+    garbled = garbled_words(t.text)
+    if garbled:
+        return Judgement(CONFIRM, f"no verb I know, and '{garbled[0]}' is no word I know")
     return Judgement(ACT)
+
+
+def garbled_words(text: str) -> list[str]:
+    """The unknown words of a transcript that has no verb the grammar knows ('Pudiple on a
+    plate.' -> ['pudiple']): a command misheard into a word that is none, which the engine may
+    still be sure of. Empty for anything with a known verb, and for stop words and answers."""
+    from pfea_cli.language.dialog import FILLER, NO, YES
+    from pfea_cli.language.tokens import tokenize
+
+    tokens = tokenize(text)
+    if any(tok.kind == "VERB" for tok in tokens):
+        return []
+    unknown = [tok.text for tok in tokens if tok.kind == "WORD"]
+    said = {w for tok in tokens if tok.kind != "PUNCT" for w in tok.text.split()}
+    if not unknown or said <= YES | NO | FILLER | {"stop", "halt", "freeze"}:
+        return []
+    return unknown
