@@ -239,13 +239,14 @@ def turn_times(probe: Probe, source: PacedSource, clips: Sequence[Clip]) -> list
     for k, clip in enumerate(clips[: len(source.starts)]):
         end = source.starts[k] + clip.speech_end_s
         nxt = source.starts[k + 1] if k + 1 < len(source.starts) else float("inf")
-        fired = [st(m) for m, u_end in probe.fired if end - 1.5 < u_end < nxt]
+        fired = [(st(m), u_end) for m, u_end in probe.fired if end - 1.5 < u_end < nxt]
         if not fired:
             rows.append({"clip": clip.name, "heard": False})
             continue
-        e = fired[-1]
+        e, utt_end = fired[-1]
         row = {"clip": clip.name, "heard": True, "endpoint": e - end}
-        ts = [st(m) for m, u_end in probe.transcribed if end - 1.5 < u_end < nxt]
+        # the transcription of this utterance (ahead or at the endpoint), not of other audio
+        ts = [st(m) for m, u_end in probe.transcribed if abs(u_end - utt_end) < 1e-3]
         ps = [st(m) for m in probe.planned if end - 1.5 < st(m) < nxt]
         played = [st(m) for m in probe.played if e - 1e-3 <= st(m) < nxt]
         row["transcript"] = ts[-1] - end if ts else None

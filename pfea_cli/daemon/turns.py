@@ -264,7 +264,7 @@ SPOT_EVERY_S = 0.4
 def spot_stop(d: Daemon, chunk: AudioChunk) -> None:
     """Barge-in: while pfea speaks, listen for 'stop' in the latest audio every few tenths of
     a second, not only when an utterance ends (pfea's voice may hide the pause after it)."""
-    if not d.cfg.audio.barge_in or d.sequential:
+    if d.echo is None:  # no speaker that reports what it plays: nothing to talk over
         return
     recent = d.recent_audio
     recent.append(chunk)
