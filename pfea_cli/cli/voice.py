@@ -33,6 +33,7 @@ _STATE_STYLE = {
     "thinking": "cyan",
     "acting": "bold magenta",
     "speaking": "blue",
+    "asking": "bold yellow",
     "stopped": "dim",
 }
 
@@ -193,6 +194,7 @@ def listen(
                 handler,
                 Wiring(wav=wav, out=out, frames=frames or None),
                 on_status=lambda s: live.update(status_line(s)),
+                on_utterance=None if console.is_terminal else _log_line,
             )
             with _shutdown_on_signals(daemon):
                 console.print(
@@ -201,6 +203,11 @@ def listen(
                 )
                 status = daemon.run()  # a microphone never ends; a --wav does
     console.print(f"stopped: {status.commands} commands, {status.errors} errors")
+
+
+def _log_line(line: str) -> None:
+    """A service or a log file: one timestamped plain line per utterance (no markup)."""
+    typer.echo(f"{time.strftime('%Y-%m-%d %H:%M:%S')} {line}")
 
 
 def replay(

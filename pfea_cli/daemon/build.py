@@ -47,6 +47,7 @@ def build_daemon(
     handler: Any,
     wiring: Wiring,
     on_status: Callable[[Status], None] | None = None,
+    on_utterance: Callable[[str], None] | None = None,
 ) -> Daemon:
     """Load the speech engines and wire every stage to `handler` (an agent session, or any
     CommandHandler). Engines are loaded here, once, before the first word is heard."""
@@ -89,4 +90,5 @@ def build_daemon(
         on_status=on_status,
         hints=hints if callable(hints) else None,
         sequential=wiring.replay,
+        on_utterance=on_utterance,
     )

@@ -219,14 +219,19 @@ def prepare(d: Daemon, text: str) -> Any:
 def on_speaking(d: Daemon, speaking: bool) -> None:
     """The speech thread starts or stops playing: the first reply after an endpoint closes
     its latency clock and its utterance's log line."""
-    clock, d._reply_clock = (d._reply_clock, None) if speaking else (None, None)
+    clock = d._reply_clock if speaking else None
     if clock is not None:
+        d._reply_clock = None
         fired, after_end, line = clock
         waited = time.monotonic() - fired
         with d._lock:
             d.status.latency_s["endpoint_to_reply"] = round(waited, 3)
             d.status.latency_s["speech_end_to_reply"] = round(waited + after_end, 3)
-        d.on_utterance(f"{line} | first reply {waited + after_end:.2f} s after speech")
+        reply = d.speech.played[-1].text if d.speech.played else ""
+        d.on_utterance(
+            f"{line} | said {reply!r} {waited + after_end:.2f} s after the end of speech "
+            f"({waited:.2f} s after the endpoint)"
+        )
     d._publish()
 
 
