@@ -16,6 +16,7 @@ import logging
 import os
 import shutil
 import tempfile
+import threading
 import time
 import zlib
 from pathlib import Path
@@ -142,6 +143,28 @@ def compression_ratio(text: str) -> float:
     return len(data) / max(1, len(zlib.compress(data)))
 
 
+_window = threading.local()
+"""Encoder frames for the transcription running on this thread (unset: Whisper's 3000)."""
+
+
+def _short_windows() -> None:
+    """Let faster-whisper pad each window to `_window.frames` instead of 30 s. faster-whisper
+    pads every segment to 3000 encoder frames (and its `chunk_length` only moves where windows
+    are cut), so a 2 s command costs a 30 s encoding; CTranslate2's Whisper encoder takes
+    shorter inputs. Installed once, for this thread's calls only."""
+    import faster_whisper.transcribe as fwt
+
+    if getattr(fwt.pad_or_trim, "pfea_windowed", False):
+        return
+    pad = fwt.pad_or_trim
+
+    def windowed(array: Any, length: int = 3000, *, axis: int = -1) -> Any:
+        return pad(array, getattr(_window, "frames", length), axis=axis)
+
+    windowed.pfea_windowed = True  # type: ignore[attr-defined]
+    fwt.pad_or_trim = windowed
+
+
 class WhisperTranscriber:
     name = "faster-whisper"
 
@@ -179,10 +202,12 @@ class WhisperTranscriber:
             extra["hotwords"] = hints.hotwords
         window = min(30, max(1, self.settings.window_s))
         if window < 30:
+            _short_windows()
             extra["chunk_length"] = window
             # per window; Whisper holds 448 tokens, up to 224 of them the prompt (the hints)
             per_window = min(utterance.seconds, window)
             extra["max_new_tokens"] = min(220, round(self.settings.tokens_per_s * per_window) + 8)
+        _window.frames = window * 100
         t0 = time.perf_counter()
         try:
             segments, info = self.model.transcribe(
@@ -201,6 +226,8 @@ class WhisperTranscriber:
             raise AsrError(
                 f"Whisper failed on a {utterance.seconds:.1f} s utterance: {exc}"
             ) from None
+        finally:
+            _window.frames = 3000
         compute = time.perf_counter() - t0
         text = " ".join(s.text.strip() for s in segments).strip()
         ratio = max((s.compression_ratio for s in segments), default=None)
