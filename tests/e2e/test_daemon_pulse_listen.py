@@ -62,8 +62,10 @@ def test_pfea_listen_with_the_agent_over_the_null_sink(tmp_path, pulse, cfg_file
         wait_for(lambda: status()["state"] == "listening", 60.0, "the task and its replies")
         time.sleep(2.6)  # pfea's own voice went into the sink it records: it must not be a command
         s = status()
-        assert s["utterances"] == 1 and s["errors"] == 0, s
-        assert stems("place", "fruits", "plate") <= stems(s["heard"])
+        # the microphone stays open while pfea speaks (barge-in): its own voice is heard,
+        # and never taken for a command
+        assert s["commands"] == 1 and s["utterances"] >= 1 and s["errors"] == 0, s
+        assert stems("place", "fruits", "plate") <= stems(s["command"])
         assert "plate" in s["last_reply"]
         print(f"\npfea listen latency: {s['latency_s']}")
         assert "shutting down" in cli(cfg_path, "shutdown")

@@ -61,8 +61,8 @@ def test_listen_on_the_null_sink_carries_out_a_command_and_ignores_its_own_voice
         assert d.wait_idle(20.0)
         assert d.speech.spoken == list(handler.steps)  # played into the sink the mic records
         time.sleep(2.6)  # long enough for an echo to have ended as an utterance
-        assert d.status.utterances == 1, d.record.transcripts
-        assert len(handler.commands) == 1
+        assert d.status.utterances >= 1, d.record.transcripts  # pfea's own voice too
+        assert len(handler.commands) == 1 and d.status.commands == 1, d.record.transcripts
         lat = d.status.latency_s
         assert 0 < lat["endpoint_to_reply"] < 10
         print(f"\nlatency over PulseAudio: {lat}")
