@@ -66,7 +66,8 @@ class AudioSettings:
     """Bursts loud for longer than this are not checked early for 'stop', seconds."""
     barge_in: bool = True
     """Keep listening while pfea speaks (echo-cancelled against what it plays): 'stop' cuts it
-    short, other speech waits its turn, pfea's own words are never taken as a command."""
+    short, an answer to its question is kept; anything else heard over its voice (maybe its own
+    words misheard) is no command: say it again when pfea is quiet."""
     echo_margin_db: float = 6.0
     """While pfea speaks, the user's voice must be this many dB above what the echo canceller
     leaves of pfea's own voice to count as speech."""

@@ -8,7 +8,7 @@ the arm moves. Any single failure is spoken and logged, and the loop goes on lis
 
 The 2 s of silence that end an utterance are spent hearing ahead (daemon/hearing.py), and with
 `[audio] barge_in` the microphone stays open while pfea speaks (daemon/turns.py: its own voice
-is never a command, "stop" cuts it short, other speech waits its turn).
+is never a command, "stop" cuts it short, an answer to its question is kept).
 
 Before a transcript becomes a command it passes the confidence gate (speech/gate.py): noise and
 made-up text are dropped, an unsure transcript is asked back ("Did you mean: ...?"). Questions

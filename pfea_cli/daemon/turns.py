@@ -115,9 +115,10 @@ def not_my_voice(d: Daemon, text: str, utt: Utterance, fired: float, after_end: 
     rest = own_words(text, said, min_run=3 if answering else 2, strict=not answering)
     if rest != text:
         log.info("heard over pfea's voice: %r -> %r", text, rest)
-    mine = len(words(text)) - len(words(rest))
-    if not answering and mine >= len(words(text)) / 2 and not d._is_stop(rest):
-        return ""  # mostly pfea's own words: what is left is its voice misheard
+    if not answering and not d._is_stop(rest):
+        # heard over pfea's voice and not 'stop': what is left may be its voice misheard (an
+        # echo the canceller left), so it is no command; the user says it again in the quiet
+        return ""
     meaningful = set(words(rest)) - FILLER - (set() if answering else YES | NO)
     return rest if meaningful or d._is_stop(rest) else ""
 

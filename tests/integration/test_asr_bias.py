@@ -3,7 +3,10 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
+import pytest
 
 from pfea_cli.audio.capture import WavSource
 from pfea_cli.audio.playback import WavSink, write_wav
@@ -127,15 +130,19 @@ def test_gate_drops_hallucinations_and_asks_when_unsure() -> None:
     assert gate.judge(t("Put the apple on the plate.", lp=-0.5), s).action == gate.ACT
 
 
-def test_pure_noise_gives_no_command(tmp_path) -> None:
-    """Quiet room, then 2 s of a louder fan (the endpointer fires), then quiet again."""
+@pytest.mark.parametrize("vad", ["none", "silero"])
+def test_pure_noise_gives_no_command(tmp_path, vad) -> None:
+    """Quiet room, then 2 s of a louder fan, then quiet again: with the energy trigger alone
+    the endpointer fires and the gate drops what Whisper makes of it; the VAD never fires."""
     rng = np.random.default_rng(3)
     quiet = rng.standard_normal(RATE * 8) * 10 ** (-55 / 20)
     quiet[RATE * 2 : RATE * 4] += pink(RATE * 2, rng) * 10 ** (-22 / 20)
     wav = write_wav(tmp_path / "fan.wav", quiet.astype(np.float32), RATE)
     handler = ScriptedHandler()
+    cfg = Config()
+    cfg = dataclasses.replace(cfg, audio=dataclasses.replace(cfg.audio, vad=vad))
     d = Daemon(
-        Config(),
+        cfg,
         WavSource(wav),
         whisper("tiny.en"),
         piper(),
@@ -145,7 +152,10 @@ def test_pure_noise_gives_no_command(tmp_path) -> None:
         sequential=True,
     )
     status = d.run()
-    assert status.utterances >= 1, "the fan should have triggered the endpointer"
+    if vad == "none":
+        assert status.utterances >= 1, "the fan should have triggered the endpointer"
+    else:
+        assert status.utterances == 0, "the VAD let the fan through"
     assert handler.commands == [] and d.record.questions == []
     assert all(j.action == gate.DROP for j in d.record.judgements), [
         t.text for t in d.record.transcripts

@@ -20,7 +20,7 @@ def test_wav_round_trip_and_errors(tmp_path) -> None:
     with pytest.raises(AudioError, match="not found"):
         read_wav(tmp_path / "missing.wav")
     (tmp_path / "b.wav").write_bytes(b"ID3 not a wav")
-    with pytest.raises(AudioError, match="not a PCM WAV.*ffmpeg"):
+    with pytest.raises(AudioError, match="cannot be read as audio.*ffmpeg"):
         read_wav(tmp_path / "b.wav")
 
 
