@@ -9,12 +9,13 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 from pfea_cli.agent.brain import Brain, BrainError
+from pfea_cli.agent.results import Attempt, Prepared, Refusal, RunResult
 from pfea_cli.language import dialog, near_miss
-from pfea_cli.messages import Observation, Plan, Program, SkillResult, Verdict
+from pfea_cli.messages import Observation, Plan, Program, Said, SkillResult, Verdict
 from pfea_cli.perception.detect import Detector
 from pfea_cli.skills.sandbox import SandboxError, run_program
 
@@ -22,75 +23,6 @@ log = logging.getLogger(__name__)
 
 Report = Callable[[str], None]
 Ask = Callable[[str], "str | None"]
-
-
-@dataclass(frozen=True)
-class Refusal:
-    """A step whose program did not run: the code refused (or the converter's last reply) and
-    why."""
-
-    step: int
-    """1-based step number."""
-    code: str
-    reason: str
-
-
-@dataclass
-class Attempt:
-    plan: Plan
-    programs: list[Program] = field(default_factory=list)
-    """Programs that passed the sandbox and ran."""
-    results: list[SkillResult] = field(default_factory=list)
-    verdict: Verdict | None = None
-    refused: list[Refusal] = field(default_factory=list)
-
-
-@dataclass
-class RunResult:
-    instruction: str
-    attempts: list[Attempt] = field(default_factory=list)
-    success: bool = False
-    message: str = ""
-    brain: str = ""
-    timings_ms: dict[str, float] = field(default_factory=dict)
-    heard_as: str = ""
-    """The instruction after near-miss correction, when a word was corrected."""
-
-    @property
-    def moved(self) -> bool:
-        return any(r.skill != "say" for a in self.attempts for r in a.results)
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "instruction": self.instruction,
-            "heard_as": self.heard_as,
-            "brain": self.brain,
-            "success": self.success,
-            "message": self.message,
-            "attempts": [
-                {
-                    "plan": {
-                        "steps": [s.text for s in a.plan.steps],
-                        "expected_outcome": a.plan.expected_outcome,
-                        "goal": list(a.plan.goal),
-                        "message": a.plan.message,
-                    },
-                    "programs": [p.source for p in a.programs],
-                    "refused": [
-                        {"step": r.step, "code": r.code, "reason": r.reason} for r in a.refused
-                    ],
-                    "results": [
-                        {"skill": r.skill, "args": list(r.args), "ok": r.ok, "message": r.message}
-                        for r in a.results
-                    ],
-                    "verdict": None
-                    if a.verdict is None
-                    else {"success": a.verdict.success, "reason": a.verdict.reason},
-                }
-                for a in self.attempts
-            ],
-            "timings_ms": {k: round(v, 1) for k, v in self.timings_ms.items()},
-        }
 
 
 @dataclass
@@ -105,6 +37,8 @@ class _Run:
     """What the skills said when they failed in the last round."""
     initial: Observation | None = None
     """The scene when the user spoke: what 'leave it where it is' refers to."""
+    first_plan: Plan | None = None
+    """A plan made ahead (Prepared) for the first attempt."""
 
 
 def _held_since_start(plan: Plan, initial: Observation) -> Plan:
@@ -171,16 +105,38 @@ class AgentLoop:
             if self.fallback is None or not isinstance(exc, LlmUnavailable):
                 raise
             self.report(
-                f"The {self.brain.name} brain is unreachable ({exc}); using the {self.fallback.name} brain."  # noqa: E501
+                Said(
+                    f"The {self.brain.name} brain is unreachable ({exc}); using the {self.fallback.name} brain."  # noqa: E501
+                )
             )
             self.brain, self.fallback = self.fallback, None
             result.brain = self.brain.name
             return self._timed(result, stage, lambda: fn(self.brain))
 
-    def run(self, instruction: str, seen: Observation | None = None) -> RunResult:
+    def prepare(self, instruction: str, obs: Observation) -> Prepared:
+        """Correct and plan `instruction` on `obs` without acting or reporting."""
+        text = instruction
+        if self.near_miss_max_ratio > 0:
+            text, _ = near_miss.correct(instruction, obs, self.near_miss_max_ratio)
+        try:
+            plan: Plan | None = self.brain.plan(text, obs, "")
+        except BrainError:
+            plan = None
+        first = ""
+        if plan is not None:
+            steps = [s.text for s in plan.steps]
+            first = dialog.acknowledge(text, steps) if steps else plan.message
+        return Prepared(instruction, obs, plan, first)
+
+    def run(
+        self, instruction: str, seen: Observation | None = None, prepared: Prepared | None = None
+    ) -> RunResult:
         """`seen`: an observation of the scene as it is now, already taken (the daemon's look
-        before transcribing), used for the first attempt instead of observing again."""
+        before transcribing), used for the first attempt instead of observing again;
+        `prepared`: the same instruction planned ahead on such an observation."""
         run = _Run(RunResult(instruction, brain=self.brain.name), instruction)
+        if prepared is not None and prepared.instruction == instruction:
+            seen, run.first_plan = prepared.obs, prepared.plan
         self.stopped = False
         for attempt_no in range(1, self.max_attempts + 1):
             if attempt_no == 1 and seen is not None:
@@ -199,7 +155,7 @@ class AgentLoop:
             return
         text, fixes = near_miss.correct(run.instruction, obs, self.near_miss_max_ratio)
         for fix in fixes:
-            self.report(fix.note[:1].upper() + fix.note[1:] + ".")
+            self.report(Said(fix.note[:1].upper() + fix.note[1:] + "."))
         run.instruction = text
         run.result.heard_as = text if fixes else ""
 
@@ -207,7 +163,11 @@ class AgentLoop:
         """One round of plan -> execute -> evaluate; True when the run is over."""
         result = run.result
         try:
-            plan = self._think(result, "plan", lambda b: b.plan(run.instruction, obs, run.feedback))
+            plan, run.first_plan = run.first_plan, None
+            if plan is None:
+                plan = self._think(
+                    result, "plan", lambda b: b.plan(run.instruction, obs, run.feedback)
+                )
         except BrainError as exc:
             return self._finish(result, f"I could not plan that: {exc}")
         plan = _held_since_start(plan, run.initial or obs)
@@ -231,7 +191,10 @@ class AgentLoop:
             return self._nothing_to_do(result, attempt, obs)
         replan = any(a.plan.steps for a in result.attempts[:-1])
         header = f"New plan (attempt {attempt_no})" if replan else "Plan"
-        self.report(f"{header}: " + " ".join(f"{i}) {s.text}" for i, s in enumerate(plan.steps, 1)))
+        steps = [s.text for s in plan.steps]
+        ack = dialog.acknowledge(run.instruction, steps) if not replan else ""
+        text = f"{header}: " + " ".join(f"{i}) {s}" for i, s in enumerate(steps, 1))
+        self.report(Said(text, "plan", ack=ack))
         self._execute(result, attempt, obs, run.feedback)
         if self.stopped:
             return self._finish(result, "Stopped.")
@@ -279,17 +242,19 @@ class AgentLoop:
         run.failed = failed
         run.feedback = verdict.reason
         more = attempt_no < self.max_attempts
-        self.report(f"Not done yet: {verdict.reason}." + (" Trying again." if more else ""))
+        self.report(
+            Said(f"Not done yet: {verdict.reason}." + (" Trying again." if more else ""), "retry")
+        )
         return False
 
     def _finish(self, result: RunResult, message: str) -> bool:
         result.message = message
-        self.report(message[:1].upper() + message[1:])
+        self.report(Said(message[:1].upper() + message[1:], "done"))
         return True
 
     def _give_up(self, result: RunResult, feedback: str) -> RunResult:
         result.message = f"I gave up after {self.max_attempts} attempts; still left: {feedback}"
-        self.report(result.message)
+        self.report(Said(result.message, "done"))
         return result
 
     def _clarify(self, instruction: str, plan: Plan) -> str | None:
@@ -326,11 +291,14 @@ class AgentLoop:
             attempt.results += results
             failed = next((r for r in results if not r.ok), None)
             if failed is not None:
-                self.report(f"Step {i + 1} of {n}: {failed.message}.")
+                self.report(Said(f"Step {i + 1} of {n}: {failed.message}.", "failed"))
             else:
                 last = [r for r in results if r.skill != "say"]
                 msg = last[-1].message if last else program.reply
-                self.report(f"Step {i + 1} of {n}: {msg[:1].upper() + msg[1:]}.")
+                # a long task says where it is once, halfway
+                halfway = n >= 4 and i + 1 == n // 2
+                text = f"Step {i + 1} of {n}: {msg[:1].upper() + msg[1:]}."
+                self.report(Said(text, "step", milestone=halfway))
 
     def _run_step(
         self, result: RunResult, attempt: Attempt, i: int, obs: Observation, feedback: str
@@ -346,7 +314,8 @@ class AgentLoop:
             except BrainError as exc:
                 replies = getattr(exc, "replies", ())
                 attempt.refused.append(Refusal(i + 1, replies[-1] if replies else "", str(exc)))
-                self.report(f"Step {i + 1} of {n}: I could not turn it into code ({exc}).")
+                self.report(Said(f"Step {i + 1} of {n}: I could not turn it into code ({exc}).",
+                                 "failed"))  # fmt: skip
                 return None
             try:
                 return program, self._timed(
@@ -356,7 +325,7 @@ class AgentLoop:
                 feedback = refused.reason
                 attempt.refused.append(Refusal(i + 1, program.source, feedback))
                 log.info("sandbox rejected step %d: %s", i + 1, feedback)
-        self.report(f"Step {i + 1} of {n}: refused unsafe code ({feedback}).")
+        self.report(Said(f"Step {i + 1} of {n}: refused unsafe code ({feedback}).", "failed"))
         return None
 
     def stop(self) -> None:

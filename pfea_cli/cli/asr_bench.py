@@ -87,17 +87,29 @@ def asr_bench(
                 live.update(plain(line))
 
             rows = bench.run(cfg, transcriber, commands, voices, snr, noise, cache_dir, progress)
+    examples = bench.gate_examples(cfg)
     if as_json:
         out = [r.to_json() for r in bench.iter_table(rows)]
-        typer.echo(cli_common.strict_json({"model": cfg.asr.model, "noise": noise, "rows": out}))
+        gates = [{"text": t, "avg_logprob": lp, "gate": a, "reason": r} for t, lp, a, r in examples]
+        said = {"model": cfg.asr.model, "noise": noise, "rows": out, "gate": gates}
+        typer.echo(cli_common.strict_json(said))
         return
+    _print(cfg, rows, len(commands), noise, examples, show_misheard)
+
+
+def _print(cfg: Any, rows: Any, n: int, noise: str, examples: Any, show_misheard: bool) -> None:
+    from pfea_cli.bench import asr as bench
+
     console.print(
-        f"{len(commands)} commands, {plain(cfg.asr.engine)} {plain(cfg.asr.model)}, {noise} noise, "
+        f"{n} commands, {plain(cfg.asr.engine)} {plain(cfg.asr.model)}, {noise} noise, "
         f"{bench.LEAD_S} s lead / {bench.TRAIL_S} s trail; WER of what passes the gate; "
         "right = acted with the clean text's plan; wrong = acted on another plan; refused = "
         "no steps, nothing moved; asked (ok) = asked back (and a yes would be right)"
     )
     console.print(_table(bench.iter_table(rows)))
+    for text, lp, action, reason in examples:
+        why = f" ({plain(reason)})" if reason else ""
+        console.print(plain(f"gate: {text} at log-prob {lp:.2f} -> {action}") + why)
     if show_misheard:
         _print_misheard(rows)
 

@@ -66,7 +66,7 @@ def test_replay_runs_each_command_and_speaks_the_replies(tmp_path) -> None:
     assert status.state == "stopped" and status.errors == 0
     said, rate = read_wav(tmp_path / "said.wav")
     heard = whisper("tiny.en").transcribe(utterance(resample(said, rate, 16000))).text
-    assert stems("apple", "fruits", "plate") <= stems(heard), heard
+    assert stems("fruits", "plate") <= stems(heard), heard  # say less: the summary only
 
 
 def test_spoken_stop_halts_the_motion_and_socket_drives_the_daemon(tmp_path) -> None:
@@ -165,8 +165,10 @@ def test_second_daemon_on_the_same_socket_is_refused(tmp_path) -> None:
             control.ControlServer(sock, lambda msg: {})
     finally:
         server.close()
-    sock.write_text("")  # a stale file left by a crash is replaced
-    control.ControlServer(sock, lambda msg: {}).close()
+    sock.write_text("")  # a file that is not a socket is never deleted (issue 15, item 13)
+    with pytest.raises(control.ControlError, match="not a socket"):
+        control.ControlServer(sock, lambda msg: {})
+    assert sock.is_file()
 
 
 def test_speak_steps_off_speaks_only_the_summary(tmp_path) -> None:

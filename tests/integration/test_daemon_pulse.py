@@ -11,7 +11,7 @@ import time
 
 from pfea_cli.audio.capture import MicSource
 from pfea_cli.audio.playback import SpeakerSink
-from pfea_cli.config import Config, DaemonSettings
+from pfea_cli.config import Config, DaemonSettings, TtsSettings
 from pfea_cli.daemon.loop import Daemon
 from tests.support.cli import cli
 from tests.support.voice import PULSE_DEVICE as DEVICE
@@ -27,7 +27,12 @@ from tests.support.voice import (
 
 
 def start(tmp_path, handler) -> tuple[Daemon, threading.Thread, Config]:
-    cfg = Config(daemon=DaemonSettings(socket_path=str(tmp_path / "pfea.sock")))
+    # verbose: every step spoken into the sink the microphone records, so more of pfea's own
+    # voice to be taken for a command if the daemon did
+    cfg = Config(
+        daemon=DaemonSettings(socket_path=str(tmp_path / "pfea.sock")),
+        tts=TtsSettings(speak_steps=True),
+    )
     d = Daemon(
         cfg,
         MicSource(DEVICE).open(),
@@ -56,8 +61,8 @@ def test_listen_on_the_null_sink_carries_out_a_command_and_ignores_its_own_voice
         assert d.wait_idle(20.0)
         assert d.speech.spoken == list(handler.steps)  # played into the sink the mic records
         time.sleep(2.6)  # long enough for an echo to have ended as an utterance
-        assert d.status.utterances == 1, d.record.transcripts
-        assert len(handler.commands) == 1
+        assert d.status.utterances >= 1, d.record.transcripts  # pfea's own voice too
+        assert len(handler.commands) == 1 and d.status.commands == 1, d.record.transcripts
         lat = d.status.latency_s
         assert 0 < lat["endpoint_to_reply"] < 10
         print(f"\nlatency over PulseAudio: {lat}")
