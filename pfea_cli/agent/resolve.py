@@ -324,7 +324,10 @@ def resolve_dest(ref: Ref, relation: str, scene: Scene) -> list[ObjectView]:
         containers = [o for o in objects if o.is_container]
         holders = containers + [o for o in objects if supports(o) and relation == "on"
                                 and o not in containers]  # fmt: skip
-        for pool in (containers, holders):
+        pools: tuple[list[ObjectView], ...] = (containers, holders)
+        if relation == "on" and not (ref.names or ref.categories or ref.tags):
+            pools = (holders,)  # 'on the red one': the red bowl or the red block - ask
+        for pool in pools:
             try:
                 return resolve(ref, scene, pool)
             except Refusal as exc:

@@ -69,7 +69,7 @@ def _value(o: ObjectView, key: str) -> Any:
         if sides is None:
             raise Refusal(f"I don't know how many sides the {o.label} has")
         return sides
-    return _size(o)
+    return geometry.volume(o)  # 'biggest first': a hexagon outweighs a square of the same width
 
 
 def _ordered(objs: list[ObjectView], s: Stack, scene: Scene) -> list[ObjectView]:

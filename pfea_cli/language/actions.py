@@ -7,7 +7,7 @@ from __future__ import annotations
 from pfea_cli.language import keeping, refusals, stacking
 from pfea_cli.language.clauses import dest_index
 from pfea_cli.language.context import Context, Mention, use
-from pfea_cli.language.destinations import destination, side_of_table
+from pfea_cli.language.destinations import destination, pile_top, side_of_table
 from pfea_cli.language.frames import Action, Keep, LineUp, Pick, Place, Ref, Stack, Unclear
 from pfea_cli.language.lexicon import (
     TABLE_WORDS,
@@ -180,7 +180,7 @@ def _verbless(toks: list[Token], ctx: Context) -> list[Action]:
     after its subject is read in _place), or a bare mention ('the clip and the eraser, ...')."""
     refusals.unknown_verb(toks)
     di = dest_index(toks)
-    if di is not None:
+    if di is not None or (toks and toks[-1].text in _IN_IT):  # '..., and the triangle on it'
         if ctx.verb_kind == "stack":
             return _done(ctx, stacking.parse_stack(toks, None, ctx.objects))
         return _done(ctx, _place(toks, None, ctx))
@@ -232,12 +232,11 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
         obj_toks = obj_toks[:-1] if inside is not None else obj_toks
         obj_toks, alternatives = _alternative_dest(obj_toks, di, toks)
         objects = _objects(obj_toks, ctx, verb)
-        anchor = (ctx.dest[:1] if ctx.dest else ()) or (
-            (objects.nearest,) if objects.nearest else ()
-        )
+        relation = "in" if inside is not None and inside.text.startswith("in") else "on"
+        nearest = (objects.nearest,) if objects.nearest else ()
+        anchor = pile_top(ctx, relation) or (ctx.dest[:1] if ctx.dest else ()) or nearest
         if inside is not None and anchor:  # 'put the fruit furthest from the plate on it'
             inside.used = True
-            relation = "in" if inside.text.startswith("in") else "on"
             return Place(objects, relation, anchor, text=" ".join(t.text for t in toks))
         if alternatives is not None:
             return Place(objects, "in", alternatives, text=" ".join(t.text for t in toks))

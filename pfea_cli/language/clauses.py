@@ -73,7 +73,7 @@ def dest_index(toks: list[Token]) -> int | None:
         after = [
             u
             for u in toks[k + 1 :]
-            if not u.function or u.text in ("it", "them", "there") or u.kind == "CORR"
+            if not u.function or u.text in ("it", "them", "there", "that") or u.kind == "CORR"
         ]
         if not after:
             if t.value == "in" and k > 0:  # 'put the wrench in too': in what was said before
@@ -89,7 +89,7 @@ def dest_index(toks: list[Token]) -> int | None:
             u.kind in _DEST_HEADS for u in after[after.index(head) + 1 :]
         ):  # 'on the left plate' - but 'on the left' alone is no object
             return k
-        if head.text in ("it", "them", "there", "one"):
+        if head.text in ("it", "them", "there", "one", "that"):
             return k
     return None
 

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+from pfea_cli.knowledge.catalog import catalog
 from pfea_cli.language import keeping, stacking
 from pfea_cli.language.context import Context, use
 from pfea_cli.language.frames import Action, Pick, Place, Ref, Unclear
@@ -106,6 +107,8 @@ def _dest_refs(dest: list[Token], relation: str, ctx: Context, objects: Ref) -> 
         t.text in ("it", "there", "them") or t.function for t in dest
     ):
         use(dest)
+        if any(t.text in ("it", "that", "this") for t in dest) and pile_top(ctx, relation):
+            return pile_top(ctx, relation)
         if not ctx.dest and objects.nearest is not None and objects.nearest.describes_anything:
             return (objects.nearest,)  # 'move the block nearest the green bowl into it'
         if not ctx.dest:
@@ -139,6 +142,21 @@ def _between_pair(dest: list[Token]) -> tuple[Ref, ...]:
     assert first is not None and second is not None
     dest[k].used = True
     return (first, second)
+
+
+def pile_top(ctx: Context, relation: str) -> tuple[Ref, ...]:
+    """'put the pentagon on the hexagon, then the square on it / on top of that': after one
+    object was put on another that holds nothing (a block, a letter), 'it' is the one just put
+    there, the top of the pile. After 'on the plate' it stays the plate."""
+    last = ctx.objects
+    if relation != "on" or ctx.relation != "on" or last is None or last.plural or not ctx.dest:
+        return ()
+    entries = catalog()
+    under = {n for r in ctx.dest for n in r.named()}
+    if not under or any(n in entries and (entries[n].container or entries[n].fixture)
+                        for n in under):  # fmt: skip
+        return ()
+    return (last,)
 
 
 def _split_between(ref: Ref) -> tuple[Ref, ...]:

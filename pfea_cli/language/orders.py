@@ -77,9 +77,8 @@ def _key(toks: list[Token]) -> str | None:
     """'of sides', 'by the number of corners', 'by size': what the order is by."""
     for k, t in enumerate(toks):
         if t.text in _SIDES:
-            _use(
-                t, *(u for u in toks[max(0, k - 2) : k] if u.text in ("number of", "the number of"))
-            )
+            said = ("number of", "the number of", "their", "its", "the")
+            _use(t, *(u for u in toks[max(0, k - 3) : k] if u.text in said))
             return "sides"
         if t.text == "size" or t.text == "height":
             _use(t)

@@ -31,7 +31,23 @@ def _stack_noun(toks: list[Token], k: int) -> bool:
     )
 
 
+def _into_stack(toks: list[Token]) -> int | None:
+    """Where 'into one pile', 'in a stack', 'into a tower' starts: the arrangement said as a
+    place, not an object to put things in."""
+    for k, t in enumerate(toks[:-2]):
+        nxt, noun = toks[k + 1], toks[k + 2]
+        article = nxt.kind == "DET" or nxt.text in ("one", "a single", "single")
+        if t.kind == "REL" and t.value in ("in", "on") and article and noun.text in _PILES:
+            return k
+    return None
+
+
+_PILES = frozenset({"stack", "pile", "tower", "heap", "column"})
+
+
 def is_stack_verb(verb: Token, toks: list[Token]) -> bool:
+    if _into_stack(toks) is not None:
+        return True  # 'put the letters in a stack', 'stack the blocks into one pile'
     if "stack" not in verb.value:
         return False
     return verb.text in _STACK_TEXT or any(_stack_noun(toks, k) for k in range(len(toks)))
@@ -54,6 +70,10 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
     _use([t for t in toks if t.kind == "TOGETHER" or t.kind == "STACKNOUN"])
     _use([t for t in toks if t.text in ("up", "so", "so that", "each other", "on top")])
     body = toks[toks.index(verb) + 1 :] if verb is not None else toks
+    at = _into_stack(body)
+    if at is not None:
+        _use(body[at : at + 3])
+        body = body[:at] + body[at + 3 :]
     body = _drop_material(body)
     ends, body = _ends(body)
     seq = _sequence(body, ends)
@@ -101,7 +121,9 @@ def _ends(body: list[Token]) -> tuple[dict[str, Ref], list[Token]]:
         if t.text not in _ENDS or t.used:
             continue
         j = k - 1
-        while j >= 0 and (body[j].kind in ("REL", "DET", "AUX") or body[j].text in ("is",)):
+        while j >= 0 and (
+            body[j].kind in ("REL", "DET", "AUX", "FILLER") or body[j].text in ("is",)
+        ):
             j -= 1
         start = _shortest_description(body, j)
         if start is None:

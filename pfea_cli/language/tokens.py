@@ -155,6 +155,7 @@ def _unknown(word: str, index: int) -> Token:
     return Token(word, "WORD", word, index)
 
 
+_ARRANGEMENT_NOUNS = frozenset({"stack", "pile", "tower", "row", "line", "heap", "column"})
 _LETTER_NEIGHBOURS = frozenset({"REL", "PUNCT", "CONJ", "EXCEPT", "VERB", "QUESTION"})
 
 
@@ -167,6 +168,8 @@ def _letters(tokens: list[Token]) -> None:
         after = tokens[k + 1] if k + 1 < len(tokens) else None
         after_the = before is not None and before.is_("DET", "the")
         ends = after is None or after.kind in _LETTER_NEIGHBOURS or after.text in ("on top",)
+        if after is not None and after.text in _ARRANGEMENT_NOUNS:
+            continue  # 'in a stack', 'into a row': a verb that is also the noun after 'a'
         if after_the or (ends and before is not None and before.kind != "VERB"):
             tokens[k] = Token("a", "LETTER", "A", k)
 

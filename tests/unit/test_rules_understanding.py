@@ -152,3 +152,38 @@ def test_a_sequence_without_verbs_and_there_too() -> None:
     moved = moves("I need the hammer and the wrench in the box, and the screwdriver can go "
                   "there too, but don't touch the cup", tools)  # fmt: skip
     assert sorted(m[0] for m in moved) == ["hammer", "screwdriver", "wrench"]
+
+
+BLOCK_BOWLS = BLOCKS
+
+
+def test_biggest_first_is_the_biggest_at_the_bottom_by_volume() -> None:
+    moved = moves("stack the hexagon, pentagon and square, biggest first", CORNERS)
+    assert moved == [("pentagon block", "hexagon block"), ("square block", "pentagon block")]
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["can you stack the blocks into one pile", "put the blocks in a stack",
+     "stack the blocks with the hexagon at the very bottom"],
+)  # fmt: skip
+def test_a_pile_said_as_a_place_is_a_stack(text) -> None:
+    moved = moves(text, CORNERS)
+    assert len(moved) == 3 and all(len(m) == 2 for m in moved)
+    bases = {m[1] for m in moved}
+    tops = {m[0] for m in moved}
+    assert len(bases - tops) == 1  # one block stays at the bottom
+
+
+def test_on_it_after_a_block_on_a_block_is_the_top_of_the_pile() -> None:
+    assert moves("put the square on the hexagon and the triangle on it", CORNERS) == [
+        ("square block", "hexagon block"), ("triangle block", "square block")]  # fmt: skip
+    assert moves("put the pentagon on the hexagon and then put the square on top of that",
+                 CORNERS)[-1] == ("square block", "pentagon block")  # fmt: skip
+    plates = moves("put the apple on the plate and then the orange on it", FRUIT)
+    assert plates == [("apple", "plate"), ("orange", "plate")]  # a plate holds both
+
+
+def test_the_red_one_that_could_be_a_bowl_or_a_block_is_asked() -> None:
+    plan = RulesBrain().plan("put the blue block on top of the red one", BLOCK_BOWLS)
+    assert not plan.steps and set(plan.choices) == {"red bowl", "red block"}
