@@ -83,6 +83,10 @@ class Daemon:
         self._lock = threading.Lock()
         self._shutdown = threading.Event()
         self._busy = threading.Lock()
+        self.stop_requested = threading.Event()
+        """Set by every stop; cleared when a command is accepted. A stop that lands after a
+        command was accepted but before its handler started (which clears the agent's own
+        stop flag) is kept here and applied when the handler starts."""
         self._thinking = False
         self._acting = False
         self._worker: threading.Thread | None = None
@@ -235,6 +239,7 @@ class Daemon:
         with self._lock:
             self.status.command = text
             self.status.commands += 1
+        self.stop_requested.clear()
         log.info("command (%s): %s", origin, text)
         self._worker = threading.Thread(
             target=self._run_command,
@@ -270,6 +275,7 @@ class Daemon:
 
     def stop_motion(self, origin: str = "voice") -> None:
         log.warning("stop requested (%s)", origin)
+        self.stop_requested.set()
         try:
             self.handler.stop()
         except Exception as exc:

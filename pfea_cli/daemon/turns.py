@@ -6,6 +6,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -123,6 +124,23 @@ def not_my_voice(d: Daemon, text: str, utt: Utterance, fired: float, after_end: 
     return rest if meaningful or d._is_stop(rest) else ""
 
 
+def _stop_kept(d: Daemon) -> Callable[[str], None]:
+    """The handler's report, which also re-applies a stop that arrived while the handler was
+    starting (its start clears the agent's stop flag): the first thing it says is its plan,
+    before any motion."""
+
+    first = [True]
+
+    def report(line: str) -> None:
+        if first[0]:  # after its first line the handler's own stop flag holds every stop
+            first[0] = False
+            if d.stop_requested.is_set():
+                d.handler.stop()
+        d.report(line)
+
+    return report
+
+
 def run_command(d: Daemon, text: str, confirm: bool = False, prepared: Any = None) -> None:
     t0 = time.perf_counter()
     try:
@@ -148,7 +166,11 @@ def run_command(d: Daemon, text: str, confirm: bool = False, prepared: Any = Non
         # an agent says when it starts acting (its plan); any other handler acts from the start
         d._acting = not d._takes_prepared
         d._publish(force=True)
-        ok = d.handler.handle(text, d.report, **kw)
+        if d.stop_requested.is_set():  # 'stop' came before the command began: it never does
+            d.report("Stopped; nothing moved.")
+            d.record.results.append(False)
+            return
+        ok = d.handler.handle(text, _stop_kept(d), **kw)
         d.record.results.append(bool(ok))
         d.replies.end()
         log.info(

@@ -130,7 +130,8 @@ def test_failures_are_spoken_and_the_daemon_goes_on(tmp_path) -> None:
     finally:
         d.shutdown()
         runner.join(10.0)
-    assert handler.stops == 2
+    # each stop reached the handler; one that lands as a command starts is re-applied (idempotent)
+    assert 2 <= handler.stops <= 3
 
 
 def test_asr_error_is_reported_not_fatal(tmp_path) -> None:
@@ -190,3 +191,34 @@ def test_speak_steps_off_speaks_only_the_summary(tmp_path) -> None:
         runner.join(10.0)
     assert d.record.replies == list(handler.steps)
     assert d.speech.spoken == ["All done."]
+
+
+def test_a_stop_before_the_command_starts_moves_nothing(tmp_path) -> None:
+    """'Stop' heard between accepting a command and its handler starting (which clears the
+    agent's own stop flag) is not lost: the command never runs, or stops at its plan."""
+    from pfea_cli.daemon import turns
+
+    handler = ScriptedHandler(("I stacked the blocks.",))
+    d = make_daemon(tmp_path, SilenceSource(), handler)
+    d._busy.acquire()
+    d.stop_motion("socket")
+    turns.run_command(d, "Stack the blocks.")
+    assert handler.commands == [] and d.record.results == [False]
+    assert not d._busy.locked()
+
+    class PlanFirst(ScriptedHandler):
+        def handle(self, text, report) -> bool:  # type: ignore[no-untyped-def]
+            self.commands.append(text)
+            self._stop.clear()  # as the agent does when it starts
+            d.stop_requested.set()  # ... and the stop lands just after
+            report("Plan: stack the blocks.")
+            return not self._stop.wait(5.0)
+
+    late = PlanFirst()
+    d.handler = late
+    d.stop_requested.clear()
+    d._busy.acquire()
+    t0 = time.monotonic()
+    turns.run_command(d, "Stack the blocks.")
+    assert late.commands == ["Stack the blocks."] and late.stops == 1
+    assert d.record.results == [False, False] and time.monotonic() - t0 < 4.0
