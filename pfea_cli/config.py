@@ -2,7 +2,8 @@
 
 `config.toml` at the repository root (shipped in the wheel too) documents every setting with these
 same defaults (a test keeps the two equal). A user file (`--config FILE` or `PFEA_CONFIG`)
-overrides any subset; an unknown section or key is an error that names it.
+overrides any subset; an unknown section or key, or a value out of its range (config_check.py),
+is a one-line ConfigError that names it.
 """
 
 from __future__ import annotations
@@ -16,22 +17,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-
-class ConfigError(ValueError):
-    """A config file is unreadable or names a key pfea does not know."""
-
-
-@dataclass(frozen=True)
-class SimSettings:
-    gui: bool = False
-    """Open the PyBullet window instead of DIRECT mode."""
-    time_step_s: float = 1.0 / 240.0
-    """Physics step, seconds."""
-    solver_iterations: int = 50
-    settle_steps: int = 120
-    """Steps to let objects come to rest after a scene is built or an object is released."""
-    grasp_assist: bool = True
-    """After friction closes on an object, hold it with a fixed constraint (see sim/gripper.py)."""
+from pfea_cli.config_check import ConfigError, check, unreadable
+from pfea_cli.config_sim import GuiSettings, RecordSettings, SimSettings
+from pfea_cli.config_voice import AsrSettings, AudioSettings, DaemonSettings, TtsSettings
 
 
 @dataclass(frozen=True)
@@ -141,8 +129,8 @@ class PerceptionSettings:
     nms_iou: float = 0.3
     """owlv2 / owl-vit: boxes overlapping a better one by more than this IoU (0..1) are dropped."""
     ambiguity_ratio: float = 0.6
-    """A second candidate scoring at least this fraction of the best one makes a phrase
-    ambiguous (the skill asks back instead of picking one)."""
+    """A second candidate (an owl box, a tabletop-seg reading) scoring at least this fraction of
+    the best one makes it ambiguous: pfea asks back instead of picking one."""
     clip_min_score: float = 0.2
     """clip: crops whose image-text cosine similarity (-1..1) is below this do not match."""
     device: str = "cpu"
@@ -159,6 +147,10 @@ class PerceptionSettings:
     robot_radius_m: float = 0.16
     """tabletop-seg: segments reaching within this xy distance of the robot base (the world
     origin) are the robot, not objects, metres."""
+    recognise: str = "catalog+taught"
+    """tabletop-seg names segments from: 'catalog+taught', 'taught' (your objects only), 'off'."""
+    user_catalog: str = ""
+    """Objects taught with `pfea teach` (JSON); empty: $XDG_DATA_HOME/pfea/taught.json."""
 
 
 @dataclass(frozen=True)
@@ -203,117 +195,6 @@ class LlmSettings:
 
 
 @dataclass(frozen=True)
-class AudioSettings:
-    rate: int = 16000
-    """Samples per second for capture and ASR."""
-    device: str = ""
-    """sounddevice input device name or index; empty: the system default."""
-    output_device: str = ""
-    """sounddevice output device name or index; empty: the system default."""
-    chunk_s: float = 0.032
-    """Seconds of audio per chunk handed to the endpointer."""
-    calibration_s: float = 1.0
-    """Seconds of noise measured at start to set the threshold (the paper's 1 s window)."""
-    silence_end_s: float = 2.0
-    """Seconds below the threshold that end an utterance (the paper's 2 s)."""
-    threshold_margin_db: float = 10.0
-    """Trigger this many dB above the measured noise level."""
-    threshold_floor_dbfs: float = -50.0
-    """Never trigger below this level, dBFS."""
-    pre_roll_s: float = 0.3
-    """Audio kept from before the trigger so the first syllable is not cut, seconds."""
-    min_utterance_s: float = 0.3
-    """Utterances loud for less than this in total (clicks, knocks) are ignored, seconds."""
-    max_utterance_s: float = 20.0
-    """Longer speech is cut here and handed on; the noise floor is then re-measured, seconds."""
-    recalibrate_after_s: float = 30.0
-    """Re-measure the noise floor after this many seconds of quiet."""
-    echo_tail_s: float = 0.3
-    """Keep the gate closed this long after pfea stops speaking."""
-
-
-@dataclass(frozen=True)
-class AsrSettings:
-    engine: str = "faster-whisper"
-    """'faster-whisper' (embedded Whisper base), 'sensevoice' (funasr)."""
-    model: str = "base"
-    """faster-whisper: 'base' or 'tiny.en' (embedded) or a CTranslate2 directory; sensevoice: hub
-    id 'iic/SenseVoiceSmall' or a local directory."""
-    language: str = "en"
-    """'auto', 'en', 'zh', ..."""
-    beam_size: int = 1
-    bias_with_scene: bool = True
-    """Pass the scene's vocabulary (visible objects, their categories and colours, containers,
-    command verbs) to the engine: Whisper's initial prompt and hotwords, SenseVoice's
-    post-correction of the transcript."""
-    hotwords: bool = True
-    """faster-whisper: also pass the visible objects' names as `hotwords` (with bias_with_scene,
-    where the installed faster-whisper supports them)."""
-    drop_no_speech_prob: float = 0.6
-    """Whisper: text whose no-speech probability (0..1) is above this while its average
-    log-probability is below drop_logprob is noise, and is dropped (no command runs)."""
-    drop_logprob: float = -1.0
-    """Whisper: average token log-probability (natural log, <= 0) below which text that Whisper
-    itself thinks may not be speech (drop_no_speech_prob) is dropped."""
-    drop_compression_ratio: float = 2.4
-    """Whisper: text compressing better than this (gzip ratio; repeated phrases) is a
-    hallucination, and is dropped."""
-    ignore_phrases: tuple[str, ...] = ("thank you", "thanks for watching", "you", "bye", "so",
-        "thank you for watching", "subtitles by the amara org community")  # fmt: skip
-    """Whole transcripts Whisper makes up on silence and noise (compared without case and
-    punctuation); dropped, never run as commands."""
-    nonspeech_events: tuple[str, ...] = ("BGM", "Applause", "Laughter", "Cry", "Sneeze", "Cough")
-    """SenseVoice: audio-event tags that mean the sound was not a spoken command (dropped, like
-    its 'nospeech' language tag)."""
-    confirm_logprob: float = -1.0
-    """Whisper: a command whose average token log-probability (natural log, <= 0) is below
-    this is asked back ("Did you mean: ...?") before anything moves; -1e9 never asks."""
-    device: str = "cpu"
-    """'cpu' or 'cuda' (faster-whisper, sensevoice)."""
-    compute_type: str = "int8"
-    """faster-whisper CTranslate2 compute type: 'int8', 'float32', 'int8_float16' ..."""
-    threads: int = 0
-    """CPU threads for the engine; 0: the engine's default."""
-    cache_dir: str = ""
-    """Where the embedded Whisper base weights are joined once; empty: $XDG_CACHE_HOME/pfea (or
-    ~/.cache/pfea)."""
-    use_itn: bool = True
-    """sensevoice: inverse text normalisation (punctuation, digits)."""
-
-
-@dataclass(frozen=True)
-class TtsSettings:
-    voice: str = "joe"
-    """Name of a voices/*.toml file."""
-    voices_dir: str = ""
-    """Directory with your own voices/*.toml files; empty: the voices pfea ships."""
-    speak_steps: bool = True
-    """Speak each step's result as the agent reports it (the final summary is always spoken)."""
-    fallback_voice: str = "espeak"
-    """Voice used when the chosen one cannot be loaded; empty: none."""
-    gap_s: float = 0.25
-    """Silence between queued sentences, seconds."""
-    timeout_s: float = 30.0
-    """CosyVoice server: seconds to wait for the connection and for each chunk of audio."""
-
-
-@dataclass(frozen=True)
-class DaemonSettings:
-    socket_path: str = ""
-    """Unix control socket; empty: $XDG_RUNTIME_DIR/pfea.sock (or /tmp/pfea-$UID.sock)."""
-    scene: int = 5
-    """Simulated scene the agent acts in (`pfea listen --scene`)."""
-    seed: int = 0
-    stop_words: tuple[str, ...] = ("stop", "halt", "freeze")
-    """A transcript made only of these (plus filler like 'now', 'please') halts the arm."""
-    socket_timeout_s: float = 5.0
-    """Control socket clients wait this long for the daemon's reply, seconds."""
-    ask_timeout_s: float = 8.0
-    """Seconds pfea waits for the answer to a spoken question (counted from the end of the
-    question; longer while an answer is being spoken); no answer cancels and nothing moves."""
-
-
-@dataclass(frozen=True)
 class BenchSettings:
     trials: int = 20
     workers: int = 0
@@ -335,6 +216,8 @@ class Config:
     tts: TtsSettings = field(default_factory=TtsSettings)
     daemon: DaemonSettings = field(default_factory=DaemonSettings)
     bench: BenchSettings = field(default_factory=BenchSettings)
+    gui: GuiSettings = field(default_factory=GuiSettings)
+    record: RecordSettings = field(default_factory=RecordSettings)
 
 
 def _coerce(value: Any, hint: Any, where: str) -> Any:
@@ -375,7 +258,7 @@ def _build(cls: Any, data: dict[str, Any], where: str) -> Any:
                 f"unknown config key '{name}'; known keys here: {', '.join(sorted(known))}"
             )
     kwargs = {k: _coerce(v, hints[k], f"{where}.{k}" if where else k) for k, v in data.items()}
-    return cls(**kwargs)
+    return check(where, cls(**kwargs)) if where else cls(**kwargs)
 
 
 def load(path: str | os.PathLike[str] | None = None) -> Config:
@@ -388,12 +271,13 @@ def load(path: str | os.PathLike[str] | None = None) -> Config:
         raise ConfigError(f"config file {p} not found; pass --config FILE or unset PFEA_CONFIG")
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: {exc}") from None
+    except (ValueError, RecursionError, OSError) as exc:  # TOML, UTF-8, 5,000-digit ints ...
+        raise ConfigError(unreadable(p, exc)) from None
     return _build(Config, data, "")
 
 
 def replace(cfg: Config, section: str, **changes: Any) -> Config:
-    """A copy of `cfg` with some fields of one section changed (CLI flags use this)."""
-    updated = dataclasses.replace(getattr(cfg, section), **changes)
+    """A copy of `cfg` with some fields of one section changed (CLI flags use this); the
+    changed section is range-checked like a loaded one (ConfigError)."""
+    updated = check(section, dataclasses.replace(getattr(cfg, section), **changes))
     return dataclasses.replace(cfg, **{section: updated})

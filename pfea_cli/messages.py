@@ -144,7 +144,10 @@ class Plan:
     choices: tuple[str, ...] = ()
     """When `message` asks "which X?": the labels of the candidates, best first."""
     ambiguous: str = ""
-    """The phrase that fits several objects ('the plate')."""
+    """The phrase that fits several objects ('the plate'), or that the answer to `message`
+    replaces ('it'); '' when the answer completes the instruction ('in the box')."""
+    asks: bool = False
+    """`message` is a question: the answer (with `choices`, one of them) lets pfea go on."""
     unchecked: str = ""
     """The part of the expected outcome `goal` cannot express, for an LLM evaluator to judge."""
     note: str = ""
@@ -177,3 +180,21 @@ class SkillResult:
 class Verdict:
     success: bool
     reason: str
+
+
+class Said(str):
+    """A line the agent reports, tagged with what kind of line it is: the CLI prints every
+    line; the voice daemon speaks by kind (say less: an acknowledgement, failures, the end).
+
+    kind: 'plan' (with `ack`, the short acknowledgement to speak instead of the plan), 'step',
+    'failed' (a step failed), 'retry' (not done yet, trying again), 'note' (something the user
+    must hear: a corrected word, a brain switch), 'done' (the closing sentence)."""
+
+    kind: str
+    ack: str
+    milestone: bool
+
+    def __new__(cls, text: str, kind: str = "note", ack: str = "", milestone: bool = False):
+        obj = super().__new__(cls, text)
+        obj.kind, obj.ack, obj.milestone = kind, ack, milestone
+        return obj

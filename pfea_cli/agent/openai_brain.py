@@ -163,7 +163,8 @@ class OpenAIBrain:
             return kept
         raise BrainError(
             f"the {role}'s reply was unusable twice ({clip(reason)}); try another [llm] model, "
-            f'or [agent] brain = "rules"'
+            f'or [agent] brain = "rules"',
+            replies=tuple(m.text for m in messages if m.role == "assistant"),
         )
 
     # --- planner -------------------------------------------------------------------------

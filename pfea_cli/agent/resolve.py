@@ -7,11 +7,10 @@ user and the camera see, not the simulator's bookkeeping.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from pfea_cli.knowledge import geometry
+from pfea_cli.knowledge import geometry, readings
 from pfea_cli.knowledge.catalog import catalog
 from pfea_cli.language.frames import Ref
 from pfea_cli.language.lexicon import CATEGORY_NOUNS
@@ -23,11 +22,15 @@ _CATEGORY_WORDS = {w for words in CATEGORY_NOUNS.values() for w in words}
 class Refusal(Exception):
     """Nothing moves: say `message` (a question when `choices` are given)."""
 
-    def __init__(self, message: str, choices: tuple[str, ...] = (), phrase: str = "") -> None:
+    def __init__(
+        self, message: str, choices: tuple[str, ...] = (), phrase: str = "", asks: bool = False
+    ) -> None:
         super().__init__(message)
         self.choices = choices
         """Labels of the candidates, best first, for 'which X?'."""
         self.phrase = phrase
+        self.asks = asks
+        """A question whose answer completes the instruction ('where should I put it?')."""
 
 
 @dataclass
@@ -39,6 +42,8 @@ class Scene:
     """World xy direction towards the user."""
     taken: set[str] = field(default_factory=set)
     """Objects an earlier clause already took (for 'the rest', 'the third one')."""
+    bounds: tuple[float, float, float, float] = (0.15, -0.45, 0.85, 0.45)
+    """The workspace on the table: x_min, y_min, x_max, y_max, metres (robot base frame)."""
     rest_of: list[ObjectView] | None = None
     """'some of the fruits ... and the rest ...': what 'the rest' is the rest of."""
     kept: set[str] = field(default_factory=set)
@@ -94,8 +99,17 @@ def resolve(ref: Ref, scene: Scene, pool: list[ObjectView] | None = None) -> lis
     chosen = [o for o in chosen if o.name not in scene.kept or o.name in named]
     chosen = _exclude(ref, scene, chosen)
     if not chosen:
-        raise Refusal(_missing(ref))
+        raise Refusal(_missing(ref) + _unnamed(scene))
     return _pick(ref, scene, chosen)
+
+
+def _unnamed(scene: Scene) -> str:
+    """'; I see the yellow object but can't tell what it is': what recognition could not name."""
+    views = [o for o in scene.movable if "readings" in o.attributes and not o.attributes.get(
+        "recognised")]  # fmt: skip
+    if not views:
+        return ""
+    return f"; I see {the(views)} but can't tell what {'it is' if len(views) == 1 else 'they are'}"
 
 
 def _base(ref: Ref, scene: Scene, pool: list[ObjectView]) -> list[ObjectView]:
@@ -107,7 +121,7 @@ def _base(ref: Ref, scene: Scene, pool: list[ObjectView]) -> list[ObjectView]:
         chosen += [o for o in pool if o.category in ref.categories and o not in chosen]
     if ref.rest:
         base = scene.rest_of if scene.rest_of is not None else pool
-        left = [o for o in base if o.name not in scene.taken]
+        left = [o for o in base if o.name not in scene.taken and o in pool]
         return [o for o in left if not ref.categories or o.category in ref.categories]
     if ref.ordinal is not None and not chosen:
         return [o for o in pool if o.name not in scene.taken]
@@ -124,6 +138,9 @@ def _named(
     seen = [o for o in pool if o.name in group]
     if seen:
         return seen
+    unsure = [o for o in pool if readings.answers_to(o, group)]  # knowledge/readings.py
+    if unsure:
+        return unsure
     described = _as_description(words, pool)
     if described:
         return described
@@ -132,17 +149,17 @@ def _named(
         raise Refusal(f"I can't move the {anywhere[0].label}")
     name = sorted(group)[0]
     label = label_of(name)
-    raise Refusal(f"I don't see {article(label)} {label}")
+    raise Refusal(f"I don't see {article(label)} {label}{_unnamed(scene)}")
 
 
 def _as_description(words: str, pool: list[ObjectView]) -> list[ObjectView]:
-    """'red block' read as colour + kind when no object has that name."""
+    """'red block' read as colour + kind, 'box' as a kind, when no object has that name."""
     parts = words.split()
-    if len(parts) != 2:
+    if len(parts) not in (1, 2):
         return []
-    colour, noun = parts
+    colour, noun = (None, parts[0]) if len(parts) == 1 else parts
     cats = {c for c, nouns in CATEGORY_NOUNS.items() if noun in nouns}
-    return [o for o in pool if o.color == colour and o.category in cats]
+    return [o for o in pool if (colour is None or o.color == colour) and o.category in cats]
 
 
 def _which(words: str, labels: Sequence[str], views: Sequence[ObjectView] = ()) -> str:
@@ -164,6 +181,8 @@ def _filters(ref: Ref, chosen: list[ObjectView]) -> list[ObjectView]:
         tests.append(lambda o: not any(t in _tags(o) for t in ref.not_tags))
     if ref.not_categories:
         tests.append(lambda o: o.category not in ref.not_categories)
+    if ref.not_colors:
+        tests.append(lambda o: o.color not in ref.not_colors)
     if ref.symmetric is not None:
         tests.append(lambda o: o.attributes.get("symmetric") is ref.symmetric)
     if ref.sides is not None:
@@ -172,7 +191,13 @@ def _filters(ref: Ref, chosen: list[ObjectView]) -> list[ObjectView]:
         tests.append(lambda o: bool(_letter(o)) and _letter(o) < ref.letter_before)
     if ref.letter_after:
         tests.append(lambda o: bool(_letter(o)) and _letter(o) > ref.letter_after)
-    return [o for o in chosen if all(test(o) for test in tests)]
+    if not tests:
+        return chosen
+    single = ref.definite and not ref.plural and ref.quantity not in ("all", "each", "only")
+    kept, ask = readings.keep_passing(chosen, lambda o: all(test(o) for test in tests), single)
+    if ask is not None:  # the words hold under one close reading and not the other
+        raise Refusal(readings.question(ask[0]), ask[1], ref.words)
+    return kept
 
 
 def _tags(o: ObjectView) -> tuple[str, ...]:
@@ -190,11 +215,18 @@ def _letter(o: ObjectView) -> str:
 
 def _exclude(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
     drop: set[str] = set()
+    everything = list(scene.obs.objects)
     for ex in ref.exclude:
-        try:
-            drop |= {o.name for o in resolve(ex.with_(plural=True), scene)}
-        except Refusal:
-            continue  # 'everything except the pear' with no pear in view: nothing to leave out
+        # 'everything except the cup and the plate': each named one on its own, so one not in
+        # view (or the destination itself) does not lose the others
+        parts = [ex.with_(names=(n,), name_words=()) for n in ex.names] if ex.names else [ex]
+        if ex.names and (ex.categories or ex.colors or ex.tags):
+            parts = [ex]
+        for part in parts:
+            try:
+                drop |= {o.name for o in resolve(part.with_(plural=True), scene, everything)}
+            except Refusal:
+                continue  # 'everything except the pear' with no pear in view: nothing to leave out
     return [o for o in chosen if o.name not in drop]
 
 
@@ -213,21 +245,33 @@ def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
     if ref.nearest is not None:
         anchor = resolve(ref.nearest.with_(plural=False), scene, list(scene.obs.objects))[0]
         chosen = [o for o in chosen if o.name != anchor.name]
-        chosen.sort(key=lambda o: math.dist(o.position[:2], anchor.position[:2]))
+        far = ref.superlative == ("far", "max")
+        sign = -1.0 if far else 1.0
+        gap = lambda o: sign * geometry.footprint_gap(o, anchor)  # noqa: E731 - what looks nearest
+        chosen.sort(key=gap)
+        _clear_winner(chosen, gap, ref.count or 1, CLOSE_CALL_M, ref)
         return chosen[: ref.count or 1]
     if ref.superlative is not None:
-        key = measure(ref.superlative[0], scene)
-        chosen = sorted(chosen, key=key, reverse=ref.superlative[1] == "max")
+        quantity, end = ref.superlative
+        key = measure(quantity, scene)
+        chosen = sorted(chosen, key=key, reverse=end == "max")
+        margin = CLOSE_CALL_M if quantity in ("left", "right", "front") else 0.0
+        _clear_winner(chosen, key, ref.count or 1, margin, ref)
         return chosen[: ref.count or 1]
     if ref.count is not None:
         if len(chosen) < ref.count:
-            raise Refusal(f"I see only {len(chosen)} {ref.words.split()[-1]}, not {ref.count}")
+            said = ref.words.removeprefix("the ")
+            raise Refusal(f"I see only {len(chosen)} of the {said} you mean, not {ref.count}")
         return sorted(chosen, key=lambda o: o.name)[: ref.count]
     if ref.ordinal is not None:
         if len(chosen) != 1:
             raise Refusal(f"which one do you mean by '{ref.words}'?")
         return chosen
-    if len(chosen) > 1 and not ref.plural and ref.quantity not in ("all", "each", "only"):
+    single = not ref.plural and ref.quantity not in ("all", "each", "only")
+    if len(chosen) > 1 and single and ref.definite and (ref.letter_after or ref.letter_before):
+        # 'the letter after G' with H and P on the table: the one that comes next, H
+        return [min(chosen, key=_letter) if ref.letter_after else max(chosen, key=_letter)]
+    if len(chosen) > 1 and single:
         if not ref.definite or ref.quantity in ("any", "some"):
             return chosen[:1]  # 'a fruit', 'any block': one will do
         labels = tuple(o.label for o in chosen)
@@ -235,12 +279,26 @@ def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
     return chosen
 
 
+CLOSE_CALL_M = 0.02
+"""Two objects whose distance or position differ by less than this are too close to call:
+pfea asks which one rather than guess."""
+
+
+def _clear_winner(
+    ranked: list[ObjectView], key: Callable[[ObjectView], float], n: int, margin: float, ref: Ref
+) -> None:
+    if margin <= 0 or len(ranked) <= n:
+        return
+    if abs(key(ranked[n - 1]) - key(ranked[n])) < margin:
+        labels = tuple(o.label for o in ranked[: n + 1])
+        raise Refusal(_which(ref.words, labels, ranked[: n + 1]), labels, ref.words)
+
+
 def measure(quantity: str, scene: Scene) -> Callable[[ObjectView], float]:
     """How big / tall / far left an object is, from its perceived extent and position."""
 
     def size(o: ObjectView) -> float:
-        dx, dy, dz = (o.aabb_max[i] - o.aabb_min[i] for i in range(3))
-        return dx * dy * max(dz, 0.005)
+        return geometry.volume(o)
 
     def along(v: tuple[float, float], sign: float) -> Callable[[ObjectView], float]:
         return lambda o: sign * (o.position[0] * v[0] + o.position[1] * v[1])
@@ -250,6 +308,7 @@ def measure(quantity: str, scene: Scene) -> Callable[[ObjectView], float]:
         "height": lambda o: o.aabb_max[2] - o.aabb_min[2],
         "length": lambda o: max(o.aabb_max[0] - o.aabb_min[0], o.aabb_max[1] - o.aabb_min[1]),
         "sides": lambda o: float(o.attributes.get("sides") or 0),
+        "letter": lambda o: float(ord(str(o.attributes.get("letter") or "~")[0])),
         "right": along(scene.right, 1.0),
         "left": along(scene.right, -1.0),
         "front": along(scene.front, 1.0),
@@ -265,7 +324,10 @@ def resolve_dest(ref: Ref, relation: str, scene: Scene) -> list[ObjectView]:
         containers = [o for o in objects if o.is_container]
         holders = containers + [o for o in objects if supports(o) and relation == "on"
                                 and o not in containers]  # fmt: skip
-        for pool in (containers, holders):
+        pools: tuple[list[ObjectView], ...] = (containers, holders)
+        if relation == "on" and not (ref.names or ref.categories or ref.tags):
+            pools = (holders,)  # 'on the red one': the red bowl or the red block - ask
+        for pool in pools:
             try:
                 return resolve(ref, scene, pool)
             except Refusal as exc:

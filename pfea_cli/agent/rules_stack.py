@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Any
 
 from pfea_cli.agent.resolve import Refusal, Scene, resolve, resolve_dest, supports, the
+from pfea_cli.knowledge import geometry
 from pfea_cli.language.frames import LineUp, Ref, Stack
 from pfea_cli.messages import ObjectView, Step
 
@@ -68,7 +69,7 @@ def _value(o: ObjectView, key: str) -> Any:
         if sides is None:
             raise Refusal(f"I don't know how many sides the {o.label} has")
         return sides
-    return _size(o)
+    return geometry.volume(o)  # 'biggest first': a hexagon outweighs a square of the same width
 
 
 def _ordered(objs: list[ObjectView], s: Stack, scene: Scene) -> list[ObjectView]:
@@ -79,8 +80,8 @@ def _ordered(objs: list[ObjectView], s: Stack, scene: Scene) -> list[ObjectView]
         ranked = sorted(objs, key=lambda o: _value(o, key))
         if order[1] == "desc":
             ranked.reverse()
-    else:
-        ranked = sorted(objs, key=_size, reverse=True)  # widest at the bottom stands best
+    else:  # widest (then heaviest) at the bottom stands best
+        ranked = sorted(objs, key=lambda o: (_size(o), geometry.volume(o)), reverse=True)
     top = _one(s.top, scene, objs) if s.top is not None else None
     bottom = _one(s.bottom, scene, objs) if s.bottom is not None else None
     if top is not None and ranked[-1] is not top and order is not None and ranked[0] is top:
@@ -146,15 +147,75 @@ def plan_line(line: LineUp, scene: Scene, draft: Draft) -> None:
         objs = sorted(objs, key=lambda o: _value(o, key), reverse=line.order[1] == "desc")
     side = line.direction or ""
     pred = {"right": "left_of", "left": "right_of"}.get(side, "near")
-    for prev, nxt in zip(objs, objs[1:]):
-        draft.add(Step(f"Put the {nxt.label} {_words(side)} the {prev.label}.", "put_near",
-                       (nxt.label, prev.label, side)),
+    pairs = list(zip(objs, objs[1:]))
+    k = _anchor_index(objs, side, scene) if side else 0
+    for j in range(k - 1, -1, -1):  # the row before the anchor, built away from it
+        prev, nxt = objs[j], objs[j + 1]
+        draft.add(Step(f"Put the {prev.label} {_words(_opposite(side))} the {nxt.label}.",
+                       "put_near", (prev.label, nxt.label, _opposite(side))),
                   _line_clause(pred, prev, nxt))  # fmt: skip
+    for j in range(k + 1, len(objs)):  # and after it
+        prev, nxt = objs[j - 1], objs[j]
+        step = Step(f"Put the {nxt.label} {_words(side)} the {prev.label}.", "put_near",
+                    (nxt.label, prev.label, side))  # fmt: skip
+        draft.add(step, _line_clause(pred, prev, nxt))
+    for prev, nxt in pairs:
         draft.goal.append(_line_clause(pred, prev, nxt))
     draft.outcome.append(f"{the(objs)} stand in a row" + (", left to right" if side == "right"
                                                           else ""))  # fmt: skip
-    draft.moved |= {o.name for o in objs[1:]}
-    draft.anchors.add(objs[0].name)
+    anchor = objs[k]
+    draft.moved |= {o.name for o in objs if o is not anchor}
+    draft.anchors.add(anchor.name)
+
+
+ROW_GAP_M = 0.05
+"""The gap put_near leaves between neighbours in a row."""
+
+
+def _anchor_index(objs: list[ObjectView], side: str, scene: Scene) -> int:
+    """Which object of the row stays put: one with room for the objects before it on one side
+    and those after it on the other, an end of the row if it can, else the one with the most
+    room to spare (the skills then say what is in the way)."""
+    n = len(objs)
+
+    def slack(k: int) -> float:
+        before = sum(_size(o) + ROW_GAP_M for o in objs[:k])
+        after = sum(_size(o) + ROW_GAP_M for o in objs[k + 1 :])
+        room_before = _room(objs[k], _opposite(side), objs, scene) - _size(objs[k]) / 2
+        room_after = _room(objs[k], side, objs, scene) - _size(objs[k]) / 2
+        return min(room_before - before, room_after - after)
+
+    order = sorted(range(n), key=lambda k: (k not in (0, n - 1), abs(k - (n - 1) / 2)))
+    fits = [k for k in order if slack(k) >= 0]
+    return fits[0] if fits else max(order, key=slack)
+
+
+def _opposite(side: str) -> str:
+    return {"right": "left", "left": "right", "front": "behind", "behind": "front"}[side]
+
+
+def _room(o: ObjectView, side: str, row: list[ObjectView], scene: Scene) -> float:
+    """Clear table from `o` towards `side`: to the nearest object not in the row (within a
+    band as wide as a block) or the edge of the workspace."""
+    sign = -1.0 if side in ("left", "behind") else 1.0
+    axis = scene.right if side in ("left", "right") else scene.front
+    across = scene.front if side in ("left", "right") else scene.right
+
+    def along(v: ObjectView) -> float:
+        return sign * (v.position[0] * axis[0] + v.position[1] * axis[1])
+
+    def side_off(v: ObjectView) -> float:
+        return v.position[0] * across[0] + v.position[1] * across[1]
+
+    names = {r.name for r in row}
+    x0, y0, x1, y1 = scene.bounds
+    limit = max(sign * (x * axis[0] + y * axis[1]) for x in (x0, x1) for y in (y0, y1))
+    ahead = [
+        along(v) - _size(v) / 2
+        for v in scene.obs.objects
+        if v.name not in names and along(v) > along(o) and abs(side_off(v) - side_off(o)) < 0.1
+    ]
+    return min([limit, *ahead]) - along(o)
 
 
 def _line_clause(pred: str, prev: ObjectView, nxt: ObjectView) -> dict[str, Any]:

@@ -16,11 +16,18 @@ from pfea_cli.cli.common import UserError, console, default
 Suite = Annotated[
     str,
     typer.Option(
-        "--suite", help="paper (the 20 tasks of Table sim_data) | real (the 4 of Table real_data)"
+        "--suite",
+        help="paper (the 20 tasks of Table sim_data) | real (the 4 of Table real_data) | "
+        "corpus (issue 12: tests/corpus tuned + heldout, reported apart)",
     ),
 ]
 TasksFile = Annotated[
-    str | None, typer.Option("--tasks", help="a task TOML file instead of a suite")
+    str | None,
+    typer.Option(
+        "--tasks",
+        help="task TOML files and/or folders, comma-separated, instead of a suite "
+        "(a folder of folders: one part each)",
+    ),
 ]
 Trials = Annotated[
     int | None, typer.Option("--trials", help=f"trials per task ({default('bench', 'trials')})")
@@ -36,6 +43,14 @@ Only = Annotated[str | None, typer.Option("--only", help="comma-separated task i
 Perception = Annotated[
     str | None,
     typer.Option("--perception", help=f"detector engine ({default('perception', 'engine')})"),
+]
+Record = Annotated[
+    str | None,
+    typer.Option(
+        "--record",
+        help="none | failures | all: a video of each failed (or every) episode in OUT/videos, "
+        f"linked from report.md ({default('record', 'bench')})",
+    ),
 ]
 Out = Annotated[
     str | None, typer.Option("--out", help=f"output directory ({default('bench', 'out_dir')})")
@@ -53,6 +68,7 @@ def bench(
     only: Only = None,
     perception: Perception = None,
     out: Out = None,
+    record: Record = None,
 ) -> None:
     """Run tasks x trials x agents and write report.md, trials.json and success.png."""
     from pfea_cli.bench import report
@@ -62,6 +78,7 @@ def bench(
     cfg = cli_common.load_config()
     if perception:
         cfg = config_mod.replace(cfg, "perception", engine=perception)
+    cfg = _video_config(cfg, record, out)
     try:
         task_list = choose_tasks(suite, tasks_file, only)
         agent_list = parse_agents(agents)
@@ -71,13 +88,29 @@ def bench(
     n_workers = cfg.bench.workers if workers is None else workers
     records, wall = _run_with_progress(cfg, jobs, n_workers)
     command = "pfea " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-    paths = report.write(
-        Path(out or cfg.bench.out_dir), records, task_list, agent_list, wall, command
-    )
+    paths = report.write(Path(cfg.bench.out_dir), records, task_list, agent_list, wall, command)
     rate = 60 * len(records) / max(wall, 1e-9)
     console.print(f"{len(records)} episodes in {wall:.0f} s ({rate:.1f} episodes/min)")
+    for line in report.summary_lines(records, task_list, agent_list):
+        console.print(line, highlight=False)
     for kind, path in paths.items():
-        console.print(f"{kind}: {path}", highlight=False)
+        console.print(f"{kind}: {cli_common.plain(path)}", highlight=False)
+
+
+def _video_config(cfg: config_mod.Config, record: str | None, out: str | None) -> config_mod.Config:
+    """`--out` and `--record` in the config the workers get (they write the videos)."""
+    from pfea_cli.bench.videos import MODES
+    from pfea_cli.sim.video import FORMATS
+
+    if out:
+        cfg = config_mod.replace(cfg, "bench", out_dir=out)
+    if record:
+        cfg = config_mod.replace(cfg, "record", bench=record)
+    if cfg.record.bench not in MODES:
+        raise UserError(f"unknown --record '{cfg.record.bench}'; use {', '.join(MODES)}", True)
+    if f".{cfg.record.format}" not in FORMATS:
+        raise UserError(f"unknown [record] format '{cfg.record.format}'; use mp4, webm, avi or gif")
+    return cfg
 
 
 def _run_with_progress(

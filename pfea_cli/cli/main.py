@@ -10,9 +10,23 @@ from collections.abc import Callable
 from typing import Annotated, Any
 
 import typer
-from rich.markup import escape
 
-from pfea_cli.cli import agent, asr_bench, bench, calibrate, jaka, perception, sim, sim_bench, voice
+from pfea_cli.cli import (
+    agent,
+    asr_bench,
+    bench,
+    calibrate,
+    doctor,
+    jaka,
+    latency_bench,
+    perception,
+    serve,
+    sim,
+    sim_bench,
+    snapshot,
+    teach,
+    voice,
+)
 from pfea_cli.cli import common as cli_common
 from pfea_cli.cli import config as config_cli
 
@@ -26,6 +40,7 @@ app = typer.Typer(
 )
 
 COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (
+    ("doctor", doctor.doctor),
     ("scenes", sim.scenes),
     ("tasks", sim.tasks),
     ("sim-bench", sim_bench.sim_bench),
@@ -33,6 +48,7 @@ COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (
     ("config", config_cli.config_cmd),
     ("run", agent.run),
     ("asr-bench", asr_bench.asr_bench),
+    ("latency-bench", latency_bench.latency_bench),
     ("say", voice.say),
     ("devices", voice.devices),
     ("listen", voice.listen),
@@ -41,9 +57,12 @@ COMMANDS: tuple[tuple[str, Callable[..., Any]], ...] = (
     ("send", voice.send),
     ("stop", voice.stop),
     ("shutdown", voice.shutdown),
+    ("serve", serve.serve),
     ("jaka-emulator", jaka.jaka_emulator),
     ("bench", bench.bench),
     ("perception-bench", perception.perception_bench),
+    ("teach", teach.teach),
+    ("snapshot", snapshot.snapshot),
     ("calibrate", calibrate.calibrate),
 )
 """Every `pfea` command: its name and the function that runs it, in `pfea --help` order."""
@@ -74,7 +93,7 @@ def main() -> None:
     try:
         app()
     except cli_common.UserError as exc:
-        cli_common.console_err.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False)
+        cli_common.console_err.print(f"[red]error:[/red] {cli_common.plain(exc)}", highlight=False)
         sys.exit(2 if exc.usage else 1)
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -76,6 +77,9 @@ class Entry:
     """What it is for / like ('edible', 'bathroom', 'curve'): the words of [tags]."""
     supports: bool = False
     """Something can be set on top of it (blocks, a bar of soap); not a bag, not a fruit."""
+    tolerance: float = 0.0
+    """Relative spread of real examples' sizes for recognition (0: its category's, from
+    [recognition] tolerance)."""
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -95,6 +99,28 @@ class Entry:
         ys = [abs(py) + ln / 2 for _, py, _, _, ln, _ in d["parts"]]
         return (2 * max(xs), 2 * max(ys))
 
+    @property
+    def volume_m3(self) -> float:
+        """Nominal volume from the catalog's dimensions (what 'the biggest' compares)."""
+        d = self.dims
+        if self.shape in ("box", "tray"):
+            x, y, z = d["size"]
+            return float(x * y * z)
+        if self.shape == "prism":
+            n, r = d["sides"], d["radius"]
+            return float(0.5 * n * r * r * math.sin(2 * math.pi / n) * d["height"])
+        if self.shape in ("cylinder", "bowl", "plate"):
+            return float(math.pi * d["radius"] ** 2 * d["height"])
+        if self.shape == "sphere":
+            return float(4 / 3 * math.pi * d["radius"] ** 3)
+        if self.shape == "ellipsoid":
+            a, b, c = d["size"]
+            return float(4 / 3 * math.pi * a * b * c)
+        if self.shape == "capsule":
+            r = d["radius"]
+            return float(math.pi * r * r * d["length"] + 4 / 3 * math.pi * r**3)
+        return float(sum(w * ln * h for _, _, _, w, ln, h in d.get("parts", ())))
+
     def attributes(self) -> dict[str, Any]:
         a: dict[str, Any] = {"container": self.container, "shape": self.shape}
         a["tags"] = self.tags
@@ -109,6 +135,7 @@ class Entry:
         if self.symmetric is not None:
             a["symmetric"] = self.symmetric
         a["size_m"] = round(max(self.footprint_m), 3)
+        a["volume_m3"] = self.volume_m3
         return a
 
 
@@ -131,6 +158,7 @@ _KNOWN = {
     "length",
     "parts",
     "wall",
+    "tolerance",
 }
 
 
@@ -171,6 +199,7 @@ def _entry(name: str, raw: dict[str, Any], colors: dict[str, list[float]]) -> En
         aliases=tuple(raw.get("aliases", ())),
         tags=tuple(raw.get("tags", ())),
         supports=bool(raw.get("supports", False)),
+        tolerance=float(raw.get("tolerance", 0.0)),
     )
 
 
@@ -197,6 +226,12 @@ def load_catalog(path: Path = CATALOG_PATH) -> dict[str, Entry]:
 @lru_cache(maxsize=1)
 def catalog() -> dict[str, Entry]:
     return load_catalog()
+
+
+@lru_cache(maxsize=1)
+def recognition_table(path: Path = CATALOG_PATH) -> dict[str, Any]:
+    """The [recognition] table: how much sizes vary per category (see knowledge/appearance)."""
+    return dict(_read(path).get("recognition", {}))
 
 
 @lru_cache(maxsize=1)

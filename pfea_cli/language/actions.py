@@ -4,15 +4,13 @@ in language/stacking.py."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
-from pfea_cli.language import keeping, stacking
+from pfea_cli.language import keeping, refusals, stacking
 from pfea_cli.language.clauses import dest_index
+from pfea_cli.language.context import Context, Mention, use
+from pfea_cli.language.destinations import destination, pile_top, side_of_table
 from pfea_cli.language.frames import Action, Keep, LineUp, Pick, Place, Ref, Stack, Unclear
 from pfea_cli.language.lexicon import (
-    DOABLE_RELATIONS,
     TABLE_WORDS,
-    UNSUPPORTED_VERBS,
 )
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
@@ -23,24 +21,10 @@ _TIDY = frozenset({"tidy", "tidy up", "tidy away", "put away", "clean up", "clea
 _SUBJECT_VERBS = frozenset({"goes", "go", "belongs", "belong"})
 _REPEAT = frozenset({"do the same", "the same", "same", "same goes", "same thing", "likewise"})
 _TOO = frozenset({"too", "as well", "also", "again"})
-_RELATION_WORDS = {"under": "under", "above": "on top of", "against": "against",
-                   "away_from": "away from", "before": "before"}  # fmt: skip
-
-
-@dataclass
-class Mention:
-    ref: Ref
-    taken: bool = False
-
-
-@dataclass
-class Context:
-    verb_kind: str = ""
-    objects: Ref | None = None
-    dest: tuple[Ref, ...] = ()
-    relation: str = ""
-    last: Action | None = None
-    mentions: list[Mention] = field(default_factory=list)
+_PILED = frozenset({"on top of each other", "on top of one another", "one on top of the other",
+                    "one on top of another", "on each other", "on top of the others",
+                    "on top of the other ones"})  # fmt: skip
+"""'put the blocks on top of each other': a stack, whatever the verb."""
 
 
 def is_stack_clause(toks: list[Token]) -> bool:
@@ -83,19 +67,28 @@ def _repeat_marker(toks: list[Token]) -> int | None:
     return None
 
 
-def _use(toks: list[Token]) -> None:
-    for t in toks:
-        t.used = True
-
-
 def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     lead = next((t for t in toks if not t.function), None)
     if lead is not None and lead.text == "but" and any(t.kind == "VERB" for t in toks):
         lead.used = True  # '..., but leave the cup where it is'
+    if lead is not None and lead.text in _FIRST and lead is toks[0] and len(toks) > 1:
+        if toks[1].kind in ("DET", "NAME", "CAT", "VERB", "LETTER", "COLOR"):
+            lead.used = True  # 'first the banana on the plate, then ...'
     toks = keeping.corrected(toks)
-    _refuse_non_commands(toks)
-    keep = keeping.negated_keep(toks)
+    refusals.non_command(toks)
+    but = keeping.but_stays(toks)
+    if but is not None:  # 'put the banana on the plate but the pear remains where it is'
+        return parse_clause(toks[:but], ctx) + parse_clause(toks[but:], ctx)
+    keep = keeping.negated_keep(toks) or keeping.stays(toks)
     if keep is not None:
+        if keep.objects.pronoun:  # 'everything except the blocks, don't touch them'
+            last = ctx.objects
+            said = Ref(words="them", names=tuple(n for x in last.exclude for n in x.names),
+                       categories=tuple(c for x in last.exclude for c in x.categories),
+                       plural=True) if last is not None and last.exclude else last  # fmt: skip
+            if said is None:
+                raise Unclear("Which objects do you mean by 'them'?", slot="them")
+            keep = Keep(said, keep.text, keep.negated)
         return _done(ctx, keep)
     verb = next((t for t in toks if t.kind == "VERB"), None)
     rep = _repeat_marker(toks)
@@ -106,7 +99,7 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     verb.used = True
     if verb.text in ("leave", "keep") and keeping.keeps(toks):
         return _done(ctx, keeping.keep(toks, verb))
-    if stacking.is_stack_verb(verb, toks):
+    if stacking.is_stack_verb(verb, toks) or any(t.text in _PILED for t in toks):
         return _done(ctx, stacking.parse_stack(toks, verb, ctx.objects))
     if stacking.is_line_verb(verb, toks):
         return _done(ctx, stacking.parse_line(toks, verb, ctx.objects))
@@ -115,6 +108,9 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
 
 def _done(ctx: Context, action: Action) -> list[Action]:
     ctx.last = action
+    if isinstance(action, Keep) and action.negated is not None:
+        ctx.relation, where = action.negated  # 'don't put X on the plate, put the pear there'
+        ctx.dest = (where,)
     if not isinstance(action, Keep):
         ctx.objects = action.objects
     if isinstance(action, Place):
@@ -127,25 +123,11 @@ def _done(ctx: Context, action: Action) -> list[Action]:
     return [action]
 
 
-def _refuse_non_commands(toks: list[Token]) -> None:
-    head = next((t for t in toks if not t.function and t.kind != "NEG"), None)
-    if head is None:
-        return
-    if head.kind == "QUESTION":
-        _use(toks)
-        raise Unclear("I can't answer questions; I can move things: say for example "
-                      "'put the apple on the plate'")  # fmt: skip
-    if head.kind == "UNSUP" or (head.kind == "TAG" and head.text in UNSUPPORTED_VERBS):
-        _use(toks)
-        raise Unclear(f"I can't {head.text} things; I can put them in, on or next to others, "
-                      "stack them, or line them up", (head.text,))  # fmt: skip
-
-
 def _repeat(toks: list[Token], at: int, ctx: Context) -> list[Action]:
     """'then do the same with the banana', 'so does the wrench', 'same for the blue one'."""
     if ctx.last is None:
         raise Unclear("do the same as what? Say the whole instruction")
-    _use(toks[: at + 1] + [t for t in toks if t.text in ("does", "do", "with", "for", "to")])
+    use(toks[: at + 1] + [t for t in toks if t.text in ("does", "do", "with", "for", "to")])
     ref = parse_ref([t for t in toks[at + 1 :] if not t.used])
     if ref is None:
         raise Unclear("do the same with what?")
@@ -157,22 +139,60 @@ def _with_objects(action: Action, ref: Ref) -> Action:
 
     if isinstance(action, Keep):
         return Keep(ref, action.text)
+    if isinstance(action, Place):
+        return replace(action, objects=ref, dest=_analogous_dest(action, ref))
     return replace(action, objects=ref)
+
+
+def _colors_of(ref: Ref) -> set[str]:
+    from pfea_cli.knowledge.catalog import catalog
+
+    out = set(ref.colors)
+    for group in ref.names:
+        colours = {catalog()[n].color for n in group if n in catalog()}
+        if len(colours) == 1:
+            out |= colours
+    return out
+
+
+def _analogous_dest(action: Place, ref: Ref) -> tuple[Ref, ...]:
+    """'put the green block in the green bowl, then do the same for the blue one': the same
+    kind of move, so the colour the object and its destination shared changes in both."""
+    from pfea_cli.language.lexicon import lexicon
+
+    if len(action.dest) != 1 or not ref.colors or ref.names:
+        return action.dest
+    dest = action.dest[0]
+    shared = _colors_of(action.objects) & _colors_of(dest)
+    if not shared or not dest.name_words:
+        return action.dest
+    head = dest.name_words[-1].split()[-1]
+    entry = lexicon().get(head)
+    if entry is None or entry.kind != "NAME":
+        return action.dest
+    new = Ref(words=f"the {ref.colors[0]} {head}", names=(entry.value,), name_words=(head,),
+              colors=ref.colors)  # fmt: skip
+    return (new,)
 
 
 def _verbless(toks: list[Token], ctx: Context) -> list[Action]:
     """'and the blocks in the box', 'then the cookie', 'the hammer goes in the box' (the verb
     after its subject is read in _place), or a bare mention ('the clip and the eraser, ...')."""
+    refusals.unknown_verb(toks)
     di = dest_index(toks)
-    if di is not None:
+    if di is not None or (toks and toks[-1].text in _IN_IT):  # '..., and the triangle on it'
         if ctx.verb_kind == "stack":
             return _done(ctx, stacking.parse_stack(toks, None, ctx.objects))
         return _done(ctx, _place(toks, None, ctx))
     ref = parse_ref(toks)
     if ref is None:
         return []
+    if isinstance(ctx.last, Keep) and ctx.last.negated is not None:
+        relation, where = ctx.last.negated  # 'don't put the banana on the plate, just the pear'
+        use([t for t in toks if t.kind == "QUANT" and t.value == "only"])
+        return _done(ctx, Place(ref, relation, (where,), text=" ".join(t.text for t in toks)))
     if ctx.last is not None and not isinstance(ctx.last, Keep):
-        _use([t for t in toks if t.text in _TOO])
+        use([t for t in toks if t.text in _TOO])
         return _done(ctx, _with_objects(ctx.last, ref))
     ctx.mentions.append(Mention(ref))
     return []
@@ -188,28 +208,66 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
     before = [t for t in toks[: max(0, start - 1)] if not t.function]
     if verb is not None and before and not [t for t in obj_toks if not t.function]:
         obj_toks = toks[: start - 1]  # 'everything except the soap goes on the white plate'
-    while obj_toks and obj_toks[-1].text in _PARTICLES:  # 'share the fruit out between ...'
+    while (  # 'share the fruit out between ...' (but 'the thing at the back' is a place)
+        len(obj_toks) > 1 and obj_toks[-1].text in _PARTICLES and obj_toks[-2].kind != "DET"
+    ):
         obj_toks[-1].used = True
         obj_toks = obj_toks[:-1]
-    if verb is not None and verb.text in _TIDY:
+    if verb is not None and "split" in verb.value:
+        ctx.verb_kind = "split"
+    elif verb is not None and verb.text in _TIDY:
         ctx.verb_kind = "tidy"
     elif verb is not None and "pick" in verb.value and "place" not in verb.value:
         ctx.verb_kind = "pick"
     elif verb is not None and verb.text in ("take", "get", "grab"):
         ctx.verb_kind = "pick"
     if verb is not None and verb.text in _TIDY and _is_table(obj_toks):
-        _use(obj_toks)  # 'clear the table': everything on it
+        use(obj_toks)  # 'clear the table': everything on it
         objects = Ref(words="everything", generic=True, plural=True, location="table")
+        if di is None:
+            return Place(objects, "in", (), tidy=True, text=" ".join(t.text for t in toks))
     else:
+        ends_in_it = di is None and obj_toks and obj_toks[-1].text in _IN_IT
+        inside = obj_toks[-1] if ends_in_it else None
+        obj_toks = obj_toks[:-1] if inside is not None else obj_toks
         obj_toks, alternatives = _alternative_dest(obj_toks, di, toks)
         objects = _objects(obj_toks, ctx, verb)
+        relation = "in" if inside is not None and inside.text.startswith("in") else "on"
+        nearest = (objects.nearest,) if objects.nearest else ()
+        anchor = pile_top(ctx, relation) or (ctx.dest[:1] if ctx.dest else ()) or nearest
+        if inside is not None and anchor:  # 'put the fruit furthest from the plate on it'
+            inside.used = True
+            return Place(objects, relation, anchor, text=" ".join(t.text for t in toks))
         if alternatives is not None:
             return Place(objects, "in", alternatives, text=" ".join(t.text for t in toks))
+    after_verb = toks[start:] if verb is not None else obj_toks[-1:]
+    there = next((t for t in after_verb if t.text in ("there", "over there")), None)
+    if di is None and there is not None and ctx.dest and ctx.relation:
+        there.used = True  # 'don't put the banana on the plate, put the pear there'
+        return Place(objects, ctx.relation, ctx.dest, text=" ".join(t.text for t in toks))
     if di is None:
         return _no_dest(objects, verb, toks)
     rel = toks[di]
     rel.used = True
-    return _destination(objects, rel, toks[di + 1 :], ctx)
+    place = destination(objects, rel, toks[di + 1 :], ctx)
+    if _by_colour(toks) and isinstance(place, Place) and place.dest:
+        from dataclasses import replace
+
+        place = replace(place, dest=(place.dest[0].with_(match="same_color"),) + place.dest[1:])
+    return place
+
+
+_FIRST = frozenset({"first", "firstly", "first of all", "to start", "to begin with", "start with"})
+_IN_IT = frozenset({"in it", "on it", "in them", "on them", "into it", "onto it"})
+
+
+def _by_colour(toks: list[Token]) -> bool:
+    """'sort the blocks by colour into the bowls': a colour match, wherever it is said."""
+    for a, b in zip(toks, toks[1:]):
+        if a.text in ("by", "according to") and b.kind == "COLORWORD":
+            use([a, b])
+            return True
+    return False
 
 
 def _is_table(toks: list[Token]) -> bool:
@@ -230,7 +288,7 @@ def _alternative_dest(
     second = parse_ref(toks[di + 1 :], pronouns=False)
     if first is None or second is None:
         return obj_toks, None
-    _use([obj_toks[rel], obj_toks[-1], toks[di]])
+    use([obj_toks[rel], obj_toks[-1], toks[di]])
     return obj_toks[:rel], (first, second)
 
 
@@ -238,7 +296,7 @@ def _objects(obj_toks: list[Token], ctx: Context, verb: Token | None) -> Ref:
     ref = parse_ref(obj_toks)
     unknown = [t.text for t in obj_toks if t.kind == "WORD"]
     if ref is None and unknown:
-        _use(obj_toks)
+        use(obj_toks)
         said = " ".join(unknown)
         raise Unclear(f"I don't know what '{said}' is; I can see and move the objects on the "
                       "table (say 'what do you see' to hear them)", tuple(unknown))  # fmt: skip
@@ -249,6 +307,9 @@ def _objects(obj_toks: list[Token], ctx: Context, verb: Token | None) -> Ref:
         raise Unclear(f"what should I {what}? Say which objects, e.g. 'the apple'")
     if ref.pronoun:
         ref = _antecedent(ref, ctx)
+    if ref.ordinal is not None and ref.generic and not ref.categories and ctx.objects:
+        # 'two blocks on the plate and the third one in the box': the one left of those
+        ref = ref.with_(categories=ctx.objects.categories, rest=True)
     return ref
 
 
@@ -258,92 +319,23 @@ def _antecedent(ref: Ref, ctx: Context) -> Ref:
             m.taken = True
             return m.ref
     if ctx.objects is None:
-        raise Unclear("put what? I don't know what 'it' means here; name the object")
+        raise Unclear("Which object do you mean by 'it'?", slot="it")
     return ctx.objects
 
 
+_FETCH = frozenset({"get", "fetch", "bring", "take", "grab", "hold", "lift", "getting"})
+
+
 def _no_dest(objects: Ref, verb: Token | None, toks: list[Token]) -> Action:
-    if verb is not None and "pick" in verb.value and verb.text not in _TIDY:
+    fetch = verb is not None and verb.text in _FETCH
+    if verb is not None and ("pick" in verb.value or fetch) and verb.text not in _TIDY:
         return Pick(objects, " ".join(t.text for t in toks))
-    return Place(objects, "in", (), text=" ".join(t.text for t in toks))
-
-
-def _destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Action:
-    """Where `objects` go: `rel` and the tokens after it."""
-    relation = rel.value
-    text = " ".join(t.text for t in dest)
-    if relation not in DOABLE_RELATIONS and relation != "out_of":
-        _use(dest)
-        words = _RELATION_WORDS.get(relation, rel.text)
-        raise Unclear(f"I can't put things {words} something; {_can_do()}", (rel.text,))
-    per_dest, spread, dest = _distribution(dest, objects)
-    loc = next((t for t in dest if t.kind == "LOC"), None)
-    if loc is not None and loc.text in TABLE_WORDS and ctx.verb_kind in ("tidy", "pick"):
-        _use(dest)  # 'organize the tools on the desk': where they are, not where they go
-        if ctx.verb_kind == "pick":
-            return Pick(objects.with_(location="table"), text)
-        return Place(objects.with_(location="table"), "in", (), text=text)
-    if loc is not None and parse_ref(keeping.copy_tokens(dest)) is None:
-        _use(dest)
-        return Place(objects, relation, (), location=loc.text, text=text)
-    refs = _dest_refs(dest, relation, ctx)
-    moved = [r for r in refs if r.exclude]  # 'put every letter in the box except H'
-    if moved:
-        objects = objects.with_(
-            exclude=objects.exclude + tuple(x for r in moved for x in r.exclude)
-        )
-        refs = tuple(r.with_(exclude=()) for r in refs)
-    if relation == "between" and len(refs) == 1 and refs[0].plural:
-        spread = True
-    return Place(objects, relation, refs, per_dest=per_dest, spread=spread, text=text)
-
-
-def _can_do() -> str:
-    return "I can put them in, on, next to, left or right of, in front of or behind something"
-
-
-def _distribution(dest: list[Token], objects: Ref) -> tuple[int | None, bool, list[Token]]:
-    """'on each plate' / ', two each' / 'one in each bowl': how many per destination."""
-    per: int | None = None
-    out: list[Token] = []
-    for k, t in enumerate(dest):
-        if t.kind == "QUANT" and t.value == "each":
-            t.used = True
-            prev = dest[k - 1] if k else None
-            if prev is not None and prev.kind == "QUANT" and isinstance(prev.value, int):
-                per = prev.value
-                prev.used = True
-                if out and out[-1] is prev:
-                    out.pop()
-            else:
-                per = objects.count or 1
-            continue
-        out.append(t)
-    return per, per is not None, out
-
-
-def _dest_refs(dest: list[Token], relation: str, ctx: Context) -> tuple[Ref, ...]:
-    if not [t for t in dest if not t.function] or all(
-        t.text in ("it", "there", "them") or t.function for t in dest
-    ):
-        _use(dest)
-        if not ctx.dest:
-            raise Unclear("put it where? Name the place, e.g. 'in the box'")
-        return ctx.dest
-    ref = parse_ref(dest, pronouns=False)
-    if ref is None:
-        raise Unclear(f"I don't see where '{' '.join(t.text for t in dest)}' is")
-    ref = stacking.read_match(dest, ref)
-    if relation == "between":
-        return ref.alternatives or _split_between(ref)
-    return (ref,)
-
-
-def _split_between(ref: Ref) -> tuple[Ref, ...]:
-    """'between the stapler and the box' -> the stapler, the box."""
-    if len(ref.names) >= 2 and not ref.categories:
-        return tuple(Ref(words=ref.words, names=(n,)) for n in ref.names)
-    return (ref,)
+    side = side_of_table(toks)
+    if side:  # 'put the apple on the left': of what?
+        raise Unclear(f"{side.capitalize()} of what? Say for example 'to the {side} of the plate'",
+                      slot="")  # fmt: skip
+    tidy = verb is None or verb.text in _TIDY or any(t.text in ("away", "tidy") for t in toks)
+    return Place(objects, "in", (), tidy=tidy, text=" ".join(t.text for t in toks))
 
 
 def is_line(a: Action) -> bool:

@@ -8,7 +8,12 @@ from dataclasses import dataclass, field
 
 from pfea_cli.language.tokens import SENTENCE_END, Token
 
+_GERUND_KEEP = frozenset({"touching", "moving", "disturbing", "bumping", "knocking"})
 _DEST_HEADS = frozenset({"NAME", "CAT", "GEN", "COLOR", "LOC", "LETTER", "REST"})
+_DEST_ADJECTIVES = frozenset(
+    {"MATCH", "MISMATCH", "COLOR", "SIZE", "SUP", "POS", "SHAPE", "TAG", "COLORWORD"}
+)
+"""Words before a destination's noun ('their matching bowls', 'the big red plate')."""
 
 
 @dataclass
@@ -46,26 +51,45 @@ class Piece:
         return self.verb is None and not self.has_dest
 
 
+def _per_each(toks: list[Token], k: int) -> bool:
+    """'..., two on each' / 'one in each': a count per destination, not a destination."""
+    prev = toks[k - 1] if k else None
+    nxt = toks[k + 1] if k + 1 < len(toks) else None
+    rest = [u for u in toks[k + 2 :] if not u.function]
+    return bool(
+        prev is not None and prev.kind == "QUANT" and isinstance(prev.value, int)
+        and nxt is not None and nxt.is_("QUANT", "each") and len(rest) <= 1
+        and all(u.kind in ("CAT", "GEN", "NAME") for u in rest)
+    )  # fmt: skip
+
+
 def dest_index(toks: list[Token]) -> int | None:
     """Index of the relation that opens the destination: the last spatial relation followed by
     something that can be a destination ('in the box', 'on it', 'next to the cup')."""
     for k in range(len(toks) - 1, -1, -1):
         t = toks[k]
-        if t.kind != "REL":
+        if t.kind != "REL" or _per_each(toks, k):
             continue
         after = [
             u
             for u in toks[k + 1 :]
-            if not u.function or u.text in ("it", "them", "there") or u.kind == "CORR"
+            if not u.function or u.text in ("it", "them", "there", "that") or u.kind == "CORR"
         ]
         if not after:
             if t.value == "in" and k > 0:  # 'put the wrench in too': in what was said before
                 return k
             continue
-        head = after[0]
-        if head.kind in _DEST_HEADS or head.kind in ("QUANT", "SUP", "SIZE", "POS"):
+        head = next(
+            (u for u in after if u.kind not in _DEST_ADJECTIVES and "same" not in u.text.split()),
+            after[0],
+        )
+        if head.kind in _DEST_HEADS:
             return k
-        if head.text in ("it", "them", "there", "one"):
+        if head.kind in ("QUANT", "SUP", "SIZE", "POS") and any(
+            u.kind in _DEST_HEADS for u in after[after.index(head) + 1 :]
+        ):  # 'on the left plate' - but 'on the left' alone is no object
+            return k
+        if head.text in ("it", "them", "there", "one", "that"):
             return k
     return None
 
@@ -86,7 +110,9 @@ def pieces(sentence: list[Token]) -> list[Piece]:
     out = [Piece([])]
     for k, t in enumerate(sentence):
         sep = _separator(t, sentence[k + 1] if k + 1 < len(sentence) else None)
-        if sep and out[-1].tokens:
+        if sep == "without" and out[-1].tokens:  # the word stays: it is the negation
+            out.append(Piece([t], "and"))
+        elif sep and out[-1].tokens:
             t.used = True
             out.append(Piece([], sep))
         elif sep:
@@ -94,7 +120,9 @@ def pieces(sentence: list[Token]) -> list[Piece]:
             out[-1].sep = out[-1].sep or sep
         else:
             out[-1].tokens.append(t)
-    return [p for p in out if any(not t.function and not t.used for t in p.tokens)]
+    return [
+        p for p in out if any((not t.function or t.kind == "CORR") and not t.used for t in p.tokens)
+    ]
 
 
 def _separator(t: Token, nxt: Token | None = None) -> str:
@@ -102,6 +130,8 @@ def _separator(t: Token, nxt: Token | None = None) -> str:
         return ","
     if t.text == "but" and nxt is not None and nxt.kind in ("VERB", "NEG", "FILLER"):
         return "and"  # '... in the box but leave the A where it is'
+    if t.text == "without" and nxt is not None and nxt.text in _GERUND_KEEP:
+        return "without"  # '... on the plate without touching the cup'
     if t.kind == "CONJ" and t.text == "and":
         return "and"
     if t.kind == "SEQ":

@@ -25,6 +25,8 @@ class Ref:
     tags: tuple[str, ...] = ()
     not_tags: tuple[str, ...] = ()
     not_categories: tuple[str, ...] = ()
+    not_colors: tuple[str, ...] = ()
+    """'the block that isn't red or blue'."""
     symmetric: bool | None = None
     sides: int | None = None
     letter_before: str = ""
@@ -64,7 +66,7 @@ class Ref:
     def describes_anything(self) -> bool:
         return bool(
             self.names or self.categories or self.generic or self.colors or self.tags
-            or self.not_tags or self.not_categories or self.rest or self.pronoun
+            or self.not_tags or self.not_categories or self.not_colors or self.rest or self.pronoun
             or self.symmetric is not None or self.sides is not None or self.superlative
             or self.nearest or self.letter_before or self.letter_after or self.alternatives
         )  # fmt: skip
@@ -85,6 +87,8 @@ class Place:
     """'two fruits on each plate', 'one block in each bowl'."""
     spread: bool = False
     """'divide / share X between A and B': every destination gets some."""
+    tidy: bool = False
+    """'tidy / organize / put away X': with no destination said, where such things belong."""
     text: str = ""
 
 
@@ -123,6 +127,9 @@ class Keep:
 
     objects: Ref
     text: str = ""
+    negated: tuple[str, Ref] | None = None
+    """'do not put the banana ON THE PLATE': the relation and the words of the place, for
+    'just the other fruits' after it."""
 
 
 @dataclass(frozen=True)
@@ -175,6 +182,9 @@ def _short(v: object) -> str:
 class Unclear(ValueError):
     """The instruction is not understood; the message names the words and what pfea can do."""
 
-    def __init__(self, message: str, words: tuple[str, ...] = ()) -> None:
+    def __init__(self, message: str, words: tuple[str, ...] = (), slot: str | None = None) -> None:
         super().__init__(message)
         self.words = words
+        self.slot = slot
+        """When the message is a question: the words its answer replaces ('it'), or '' when
+        the answer completes the instruction ('where should I put it?' - 'in the box')."""

@@ -5,7 +5,7 @@ sponge' / '..., no, on the hexagon')."""
 from __future__ import annotations
 
 from pfea_cli.language.clauses import dest_index
-from pfea_cli.language.frames import Keep, Unclear
+from pfea_cli.language.frames import Keep, Ref, Unclear
 from pfea_cli.language.lexicon import CORRECTION, KEEP_VERBS, TABLE_WORDS
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
@@ -19,9 +19,11 @@ def _use(toks: list[Token]) -> None:
 def negated_keep(toks: list[Token]) -> Keep | None:
     """'don't touch the cup', 'do not move the blocks', 'never put the gum in the box'."""
     for k, t in enumerate(toks[:-1]):
-        if t.kind != "NEG" or t.text in ("no", "not", "nothing", "none"):
+        negation = t.kind == "NEG" and t.text not in ("no", "not", "nothing", "none")
+        if not negation and t.text != "without":
             continue
-        verb = next((u for u in toks[k + 1 : k + 3] if u.kind in ("VERB", "WORD")), None)
+        kinds = ("VERB", "WORD", "KEEPV")
+        verb = next((u for u in toks[k + 1 : k + 3] if u.kind in kinds), None)
         if verb is None or not (verb.text in KEEP_VERBS or verb.kind == "VERB"):
             continue
         rest = toks[toks.index(verb) + 1 :]
@@ -32,7 +34,46 @@ def negated_keep(toks: list[Token]) -> Keep | None:
         _use([t, verb])
         if di is not None:
             _use(rest[di:])  # 'don't put the gum in the box': it stays where it is
-        return Keep(ref, " ".join(u.text for u in toks))
+        return Keep(ref, " ".join(u.text for u in toks), negated=_negated_place(verb, rest, di))
+    return None
+
+
+def _negated_place(verb: Token, rest: list[Token], di: int | None) -> tuple[str, Ref] | None:
+    """'do not put the banana on the plate': the move that was not wanted (relation, where),
+    for a following 'just the other fruits'."""
+    if verb.kind != "VERB" or di is None:
+        return None
+    where = parse_ref(copy_tokens(rest[di + 1 :]), pronouns=False)
+    return None if where is None else (str(rest[di].value), where)
+
+
+def stays(toks: list[Token]) -> Keep | None:
+    """'the pear stays put', 'the cup should stay where it is' (the object before the word),
+    'keep your hands off the pear', 'avoid the cup' (the object after it)."""
+    at = next((k for k, t in enumerate(toks) if t.kind == "KEEPV" and t.value in ("stay", "off")),
+              None)  # fmt: skip
+    if at is None or any(t.kind == "VERB" for t in toks[:at]):
+        return None
+    word = toks[at]
+    said = toks[:at] if word.value == "stay" else toks[at + 1 :]
+    if said and said[0].is_("EXCEPT", "but"):  # '..., but the pear stays where it is'
+        said[0].used = True
+        said = said[1:]
+    ref = parse_ref([t for t in said if t.kind != "AUX"])
+    if ref is None:
+        return None
+    _use([word] + [t for t in toks if t.kind in ("KEEPW", "REL", "LOC", "DET", "FILLER", "AUX")
+                   and not t.used])  # fmt: skip
+    return Keep(ref, " ".join(t.text for t in toks))
+
+
+def but_stays(toks: list[Token]) -> int | None:
+    """Where '..., but the pear stays where it is' starts inside one clause with a verb."""
+    for k, t in enumerate(toks):
+        if k and t.is_("EXCEPT", "but") and any(u.kind == "VERB" for u in toks[:k]):
+            rest = toks[k + 1 :]
+            if not any(u.kind == "VERB" for u in rest) and stays(copy_tokens(toks[k:])):
+                return k
     return None
 
 
@@ -66,6 +107,10 @@ def corrected(toks: list[Token]) -> list[Token]:
     while j < len(toks) and (toks[j].text in CORRECTION or toks[j].kind == "PUNCT"):
         j += 1
     left, right = toks[:k], toks[j:]
+    if right and any(t.kind == "VERB" for t in right) and any(t.kind == "VERB" for t in left):
+        # '... in the box, actually put it on the plate': the whole clause is said again
+        _use(toks[:j])
+        return _with_antecedent(left, right)
     if not right or parse_ref(copy_tokens(right)) is None and right[0].kind != "REL":
         return toks
     _use(toks[k:j])
@@ -80,6 +125,19 @@ def corrected(toks: list[Token]) -> list[Token]:
         out = left[: verb + 1] + right + tail
     _use([t for t in left if t not in out])
     return out
+
+
+def _with_antecedent(left: list[Token], right: list[Token]) -> list[Token]:
+    """The corrected clause, its 'it' / 'them' standing for the first clause's objects."""
+    pronoun = next((t for t in right if t.text in ("it", "them") and not t.used), None)
+    if pronoun is None:
+        return right
+    verb = next((n for n, t in enumerate(left) if t.kind == "VERB"), -1)
+    di = dest_index(left)
+    objects = left[verb + 1 : di] if di is not None else left[verb + 1 :]
+    k = right.index(pronoun)
+    pronoun.used = True
+    return right[:k] + copy_tokens(objects) + right[k + 1 :]
 
 
 def copy_tokens(toks: list[Token]) -> list[Token]:

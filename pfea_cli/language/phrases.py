@@ -6,69 +6,25 @@ Every token a rule reads is marked used; the clause parser reports whatever cont
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass, field
-
 from pfea_cli.knowledge.catalog import catalog
+from pfea_cli.language.descriptors import COUNTED, READERS, Acc
 from pfea_cli.language.frames import Ref
-from pfea_cli.language.lexicon import lexicon, plural_forms
+from pfea_cli.language.lexicon import lexicon
 from pfea_cli.language.tokens import Token
 
-MASS_NOUNS = frozenset({"fruit", "stationery", "stationary", "stuff", "food", "candy",
-                        "office supplies", "junk food", "toiletries", "alphabet"})  # fmt: skip
-"""Category words that mean all of them even in the singular ('put the fruit in the box')."""
-_PLURAL_GENERIC = frozenset({"things", "objects", "items", "stuff", "everything", "ones",
-                             "pieces", "all of it", "it all", "all of them", "them all",
-                             "the lot", "whole lot", "everything else", "all the rest",
-                             "anything"})  # fmt: skip
 _SIDES_WORDS = frozenset({"sides", "side", "corners", "corner", "vertices", "edges"})
 _NOMINAL = frozenset({"NAME", "CAT", "GEN", "REST", "LETTER", "COLOR", "TAG", "SYM"})
-
-
-@dataclass
-class _Acc:
-    """What the rules have read so far."""
-
-    names: list[frozenset[str]] = field(default_factory=list)
-    name_words: list[str] = field(default_factory=list)
-    categories: list[str] = field(default_factory=list)
-    colors: list[str] = field(default_factory=list)
-    tags: list[str] = field(default_factory=list)
-    not_tags: list[str] = field(default_factory=list)
-    not_categories: list[str] = field(default_factory=list)
-    generic: bool = False
-    plural: bool = False
-    definite: bool = True
-    rest: bool = False
-    pronoun: bool = False
-    quantity: str = ""
-    count: int | None = None
-    ordinal: int | None = None
-    sides: int | None = None
-    symmetric: bool | None = None
-    superlative: tuple[str, str] | None = None
-    nearest: Ref | None = None
-    letter_before: str = ""
-    letter_after: str = ""
-    location: str = ""
-    alternatives: list[Ref] = field(default_factory=list)
-    exclude: list[Ref] = field(default_factory=list)
-    negate_next: bool = False
-
-
-def letter_names() -> dict[str, str]:
-    """'A' -> 'letter_a' for every letter block in the catalog."""
-    return {e.letter: n for n, e in catalog().items() if e.letter}
 
 
 def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
     """The description these tokens give, or None when they name nothing. Reads coordination
     ('X and Y'), alternatives ('X or Y'), exclusions ('except Z') and a nearest-reference."""
+    several = _coordinated(toks)
     toks = [t for t in toks if not t.used]  # read by another rule already
     if not toks:
         return None
     cut = next((k for k, t in enumerate(toks) if t.kind == "EXCEPT" and k > 0), None)
-    acc = _Acc()
+    acc = Acc()
     if cut is not None:
         for ex in _split_list(toks[cut + 1 :]):
             ref = parse_ref(ex, pronouns)
@@ -86,7 +42,8 @@ def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
     _read(toks, acc, pronouns)
     if not _names_anything(acc):
         return None
-    return _ref(acc, toks)
+    ref = _ref(acc, toks)
+    return ref.with_(plural=True) if several else ref
 
 
 def _share_head(refs: list[Ref]) -> list[Ref]:
@@ -109,10 +66,19 @@ def _share_head(refs: list[Ref]) -> list[Ref]:
     return out
 
 
+_NEGATABLE = frozenset({"COLOR", "TAG", "CAT", "SYM", "SHAPE", "DET", "AUX", "GLUE"})
+
+
 def _split_or(toks: list[Token]) -> list[list[Token]]:
+    """'the apple or the pear': alternatives. Not after a negation: 'the block that isn't red
+    or blue' is one description, neither red nor blue."""
     parts: list[list[Token]] = [[]]
+    negated = False
     for t in toks:
-        if t.is_("CONJ", "or"):
+        negated = t.kind == "NEG" or (negated and (t.kind in _NEGATABLE or t.is_("CONJ", "or")))
+        if t.is_("CONJ", "or") and negated:
+            parts[-1].append(t)
+        elif t.is_("CONJ", "or"):
             t.used = True
             parts.append([])
         elif t.text == "either":
@@ -137,15 +103,63 @@ def _words(toks: list[Token]) -> str:
     return " ".join(t.text for t in toks if t.kind != "PUNCT").strip()
 
 
-def _names_anything(acc: _Acc) -> bool:
+def _names_anything(acc: Acc) -> bool:
     return bool(
         acc.names or acc.categories or acc.generic or acc.colors or acc.tags or acc.rest
-        or acc.pronoun or acc.not_tags or acc.not_categories or acc.symmetric is not None
+        or acc.pronoun or acc.not_tags or acc.not_categories or acc.not_colors
+        or acc.symmetric is not None
         or acc.sides is not None or acc.superlative or acc.letter_before or acc.letter_after
     )  # fmt: skip
 
 
-def _ref(acc: _Acc, toks: list[Token]) -> Ref:
+def _coordinated(toks: list[Token]) -> bool:
+    """'the red one and the green one': two heads joined by 'and' are several objects."""
+    heads = [t for t in toks if t.kind in ("NAME", "CAT", "GEN", "LETTER", "REST")]
+    return len(heads) > 1 and any(t.is_("CONJ", "and") or t.is_("PUNCT", ",") for t in toks)
+
+
+def _apposition(acc: Acc) -> None:
+    """'the letters F and P', 'the blocks A and H': the category word names the kind of the
+    objects named after it, not all of that kind."""
+    if not acc.names or not acc.categories:
+        return
+    cats = set(acc.categories)
+    entries = catalog()
+
+    def typed(group: frozenset[str]) -> bool:
+        return any(n in entries and entries[n].category in cats for n in group) or any(
+            n.startswith("letter_") and "letter" in cats for n in group
+        )
+
+    if all(typed(g) for g in acc.names):
+        acc.categories = []
+        acc.plural = acc.plural or len(acc.names) > 1
+
+
+def _shared_head(acc: Acc) -> None:
+    """'the red and blue blocks', 'the red and the blue block': with other colours said, a
+    'blue block' name is a colour and a kind, so the colours share the noun."""
+    if not acc.colors or not acc.names:
+        return
+    lex = lexicon()
+    keep: list[tuple[frozenset[str], str]] = []
+    for group, words in zip(acc.names, acc.name_words):
+        parts = words.split()
+        colour = lex.get(parts[0]) if len(parts) == 2 else None
+        noun = lex.get(parts[1]) if len(parts) == 2 else None
+        if colour and colour.kind == "COLOR" and noun and noun.kind == "CAT":
+            acc.colors.append(colour.value)
+            acc.categories.append(noun.value)
+            acc.plural = True
+        else:
+            keep.append((group, words))
+    acc.names = [g for g, _ in keep]
+    acc.name_words = [w for _, w in keep]
+
+
+def _ref(acc: Acc, toks: list[Token]) -> Ref:
+    _shared_head(acc)
+    _apposition(acc)
     return Ref(
         words=_words(toks),
         names=tuple(acc.names),
@@ -156,6 +170,7 @@ def _ref(acc: _Acc, toks: list[Token]) -> Ref:
         tags=tuple(acc.tags),
         not_tags=tuple(acc.not_tags),
         not_categories=tuple(acc.not_categories),
+        not_colors=tuple(acc.not_colors),
         symmetric=acc.symmetric,
         sides=acc.sides,
         letter_before=acc.letter_before,
@@ -174,28 +189,59 @@ def _ref(acc: _Acc, toks: list[Token]) -> Ref:
     )
 
 
-def _read(toks: list[Token], acc: _Acc, pronouns: bool) -> None:
+def _read(toks: list[Token], acc: Acc, pronouns: bool) -> None:
     k = 0
     while k < len(toks):
         k = _step(toks, k, acc, pronouns)
     _relative_glue(toks, acc)
+    _alphabet_position(toks, acc)
 
 
-def _step(toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int:
+def _alphabet_position(toks: list[Token], acc: Acc) -> None:
+    """'the first letter of the alphabet', 'the last letter': first or last alphabetically."""
+    said = next((t for t in toks if t.text in ("first", "last") and not t.used), None)
+    ordinal = acc.ordinal if acc.ordinal in (1, -1) else None
+    if said is not None and any("alphabet" in t.text for t in toks):
+        ordinal = 1 if said.text == "first" else -1
+        said.used = True
+    if ordinal is None or "letter" not in acc.categories:
+        return
+    acc.superlative = ("letter", "min" if ordinal == 1 else "max")
+    acc.ordinal = None
+    for t in toks:
+        if t.text in ("of", "the alphabet", "alphabet", "in the alphabet") or t.kind == "DET":
+            t.used = True
+
+
+def _step(toks: list[Token], k: int, acc: Acc, pronouns: bool) -> int:
     """Read the token at k (and what belongs to it); the index after it."""
     t = toks[k]
     nxt = toks[k + 1] if k + 1 < len(toks) else None
     kind = t.kind
-    if kind == "NEAREST" and k + 1 < len(toks):
+    if kind in ("NEAREST", "FARTHEST") and k + 1 < len(toks):
         ref = parse_ref(toks[k + 1 :], pronouns)
         if ref is not None:
             t.used = True
             acc.nearest = ref
+            if kind == "FARTHEST":
+                acc.superlative = ("far", "max")
             return len(toks)
     if kind == "QUANT" and nxt is not None and nxt.is_("ORDER", "sided"):
         return _mark(acc, k, 2, toks, sides=t.value)
+    if (
+        kind == "QUANT"
+        and isinstance(t.value, int)
+        and nxt is not None
+        and nxt.text in _SIDES_WORDS
+    ):
+        return _mark(acc, k, 2, toks, sides=t.value)  # 'the block with four sides / corners'
+
     ahead = next((u for u in toks[k + 1 :] if u.kind not in ("DET", "AUX", "GLUE")), None)
-    if kind in ("NEG", "EXCEPT") and ahead is not None and ahead.kind in ("TAG", "CAT", "SYM"):
+    if (
+        kind in ("NEG", "EXCEPT")
+        and ahead is not None
+        and ahead.kind in ("TAG", "CAT", "SYM", "COLOR")
+    ):
         t.used = True
         acc.negate_next = True
         return k + 1
@@ -205,12 +251,12 @@ def _step(toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int:
         return _mark(acc, k, 2, toks, letter_before=nxt.value)
     if t.text in ("after",) and nxt is not None and nxt.kind == "LETTER":
         return _mark(acc, k, 2, toks, letter_after=nxt.value)
-    if kind == "REL" and t.value in ("on", "in") and nxt is not None:
+    if kind == "REL" and t.value in ("on", "in", "out_of") and nxt is not None:
         return _location(toks, k, acc)
     return _word(t, toks, k, acc, pronouns)
 
 
-def _mark(acc: _Acc, k: int, n: int, toks: list[Token], **set_: object) -> int:
+def _mark(acc: Acc, k: int, n: int, toks: list[Token], **set_: object) -> int:
     for t in toks[k : k + n]:
         t.used = True
     for key, value in set_.items():
@@ -218,7 +264,7 @@ def _mark(acc: _Acc, k: int, n: int, toks: list[Token], **set_: object) -> int:
     return k + n
 
 
-def _superlative_sides(toks: list[Token], k: int, acc: _Acc) -> int:
+def _superlative_sides(toks: list[Token], k: int, acc: Acc) -> int:
     """'with the most sides', 'the one with the fewest corners', 'most corners'."""
     t = toks[k]
     rest = toks[k + 1 : k + 4]
@@ -236,7 +282,7 @@ def _superlative_sides(toks: list[Token], k: int, acc: _Acc) -> int:
     return k + 1
 
 
-def _location(toks: list[Token], k: int, acc: _Acc) -> int:
+def _location(toks: list[Token], k: int, acc: Acc) -> int:
     """'on the table', 'from the desk' inside a description: where the objects lie."""
     j = k + 1
     while j < len(toks) and toks[j].kind == "DET":
@@ -246,20 +292,29 @@ def _location(toks: list[Token], k: int, acc: _Acc) -> int:
             t.used = True
         acc.location = "table"
         return j + 1
+    if j < len(toks) and toks[j].kind in ("POS", "SUP") and toks[k].value in ("on", "in"):
+        for t in toks[k : j + 1]:  # 'the one on the left', 'the thing on the right'
+            t.used = True
+        acc.superlative = toks[j].value
+        return j + 1
     return k + 1
 
 
-def _word(t: Token, toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int:
+def _word(t: Token, toks: list[Token], k: int, acc: Acc, pronouns: bool) -> int:
     negate = acc.negate_next
-    if t.kind not in ("DET", "AUX", "GLUE"):
+    if t.is_("CONJ", "or", "nor") and acc.negated:
+        acc.negate_next = True  # 'not red or blue', 'neither red nor blue': both negated
+    elif t.kind not in ("DET", "AUX", "GLUE"):
         acc.negate_next = False
+    if t.kind in READERS and t.kind not in ("DET", "QUANT"):
+        acc.negated = negate
     nxt = toks[k + 1] if k + 1 < len(toks) else None
-    if t.kind == "GEN" and t.text == "one" and nxt is not None and nxt.kind in _COUNTED:
+    if t.kind == "GEN" and t.text == "one" and nxt is not None and nxt.kind in COUNTED:
         t.used = True  # 'one block', 'one red one'
         acc.count = 1
-    elif t.kind in _READERS:
+    elif t.kind in READERS:
         t.used = True
-        _READERS[t.kind](t, acc, negate)
+        READERS[t.kind](t, acc, negate)
     elif t.text in ("it", "them", "they", "those", "these") and pronouns:
         if t.kind in ("FILLER", "AUX"):
             t.used = True
@@ -270,104 +325,15 @@ def _word(t: Token, toks: list[Token], k: int, acc: _Acc, pronouns: bool) -> int
     return k + 1
 
 
-_COUNTED = frozenset({"CAT", "NAME", "COLOR", "GEN", "SIZE", "SUP", "POS"})
-
-
-def _det(t: Token, acc: _Acc, negate: bool) -> None:
-    acc.definite = acc.definite and t.text not in ("a", "an")
-
-
-def _name(t: Token, acc: _Acc, negate: bool) -> None:
-    acc.names.append(t.value)
-    acc.name_words.append(t.text)
-    acc.plural = acc.plural or t.text in plural_forms()
-
-
-def _letter_name(t: Token, acc: _Acc, negate: bool) -> None:
-    # A letter the catalog has no block for is kept, to be said to be missing.
-    acc.names.append(frozenset({letter_names().get(t.value, f"letter_{t.value.lower()}")}))
-
-
-def _category(t: Token, acc: _Acc, negate: bool) -> None:
-    (acc.not_categories if negate else acc.categories).append(t.value)
-    acc.plural = acc.plural or t.text.endswith("s") or t.text in MASS_NOUNS
-
-
-def _generic(t: Token, acc: _Acc, negate: bool) -> None:
-    acc.generic = True
-    acc.plural = acc.plural or t.text in _PLURAL_GENERIC
-
-
-def _rest(t: Token, acc: _Acc, negate: bool) -> None:
-    acc.rest = True
-    acc.plural = True
-
-
-def _tag(t: Token, acc: _Acc, negate: bool) -> None:
-    (acc.not_tags if negate else acc.tags).append(t.value)
-
-
-def _symmetry(t: Token, acc: _Acc, negate: bool) -> None:
-    acc.symmetric = (not t.value) if negate else t.value
-
-
-def _set(field_name: str) -> Callable[[Token, _Acc, bool], None]:
-    def read(t: Token, acc: _Acc, negate: bool) -> None:
-        setattr(acc, field_name, t.value)
-
-    return read
-
-
-def _append(field_name: str) -> Callable[[Token, _Acc, bool], None]:
-    def read(t: Token, acc: _Acc, negate: bool) -> None:
-        getattr(acc, field_name).append(t.value)
-
-    return read
-
-
-_READERS: dict[str, Callable[[Token, _Acc, bool], None]] = {
-    "DET": _det,
-    "QUANT": lambda t, acc, negate: _quantity(t, acc),
-    "ORD": _set("ordinal"),
-    "NAME": _name,
-    "LETTER": _letter_name,
-    "CAT": _category,
-    "GEN": _generic,
-    "REST": _rest,
-    "COLOR": _append("colors"),
-    "TAG": _tag,
-    "SHAPE": _tag,
-    "SYM": _symmetry,
-    "SUP": _set("superlative"),
-    "SIZE": _set("superlative"),
-    "POS": _set("superlative"),
-}
-"""How each kind of word adds to a description."""
-
-
-def _quantity(t: Token, acc: _Acc) -> None:
-    t.used = True
-    v = t.value
-    if isinstance(v, int):
-        acc.count = v
-        acc.plural = v > 1
-    elif v in ("all", "each"):
-        acc.quantity = acc.quantity or v
-        acc.plural = True
-    elif v in ("some", "half", "any", "only"):
-        acc.quantity = acc.quantity or v
-    elif v == "none":
-        acc.quantity = "none"
-
-
-def _relative_glue(toks: list[Token], acc: _Acc) -> None:
+def _relative_glue(toks: list[Token], acc: Acc) -> None:
     """'the things you use in the bathroom': inside a description that reads a tag or a
     letter test, the relative clause's glue ('you use in the') is accounted for."""
     if not (acc.tags or acc.not_tags or acc.letter_before or acc.letter_after
-            or acc.not_categories or acc.symmetric is not None):  # fmt: skip
+            or acc.not_categories or acc.not_colors or acc.symmetric is not None
+            or acc.sides is not None):  # fmt: skip
         return
     for t in toks:
-        if not t.used and t.kind in ("REL", "NEG", "GLUE", "AUX", "WORD_GLUE"):
+        if not t.used and t.kind in ("REL", "NEG", "GLUE", "AUX", "UNSUP"):
             t.used = True
         if not t.used and t.kind == "CAT" and t.text in ("alphabet",):
             t.used = True

@@ -35,6 +35,7 @@ DIGITS = {"1": "one", "2": "two", "3": "three", "4": "four", "5": "five", "6": "
 PUNCT = {",": ",", ".": ".", "!": ".", "?": "?", ";": ".", ":": ",", "—": ",", "–": ","}
 SENTENCE_END = frozenset({".", "?"})
 _WORD = re.compile(r"[a-z0-9]+(?:'[a-z]+)?|[,.!?;:—–]")
+_CASED = re.compile(r"[A-Za-z0-9]+(?:'[A-Za-z]+)?|[,.!?;:—–]")
 
 
 @dataclass
@@ -87,15 +88,35 @@ def _single_words() -> dict[str, str]:
 
 def _typo(word: str) -> str | None:
     """The one known word within one edit (a swap counts as one) of an unknown word."""
-    if len(word) < 5 or not word.isalpha():
+    if len(word) < 4 or not word.isalpha():
         return None
+    if len(word) == 4:  # 'aple', 'gren': only a dropped letter, so short words stay strict
+        hits = {w for w in _single_words() if len(w) == 5 and _drops_one(w, word)}
+        return hits.pop() if len(hits) == 1 else None
     hits = {w for w in _single_words() if abs(len(w) - len(word)) <= 1}
     hits = {w for w in hits if OSA.distance(word, w, score_cutoff=1) <= 1}
     return hits.pop() if len(hits) == 1 else None
 
 
+def _drops_one(known: str, written: str) -> bool:
+    return any(known[:k] + known[k + 1 :] == written for k in range(len(known)))
+
+
+def _capital_letters(text: str) -> set[int]:
+    """Word positions of a capital 'A' that is not a sentence's first word ('put A in the box')."""
+    out: set[int] = set()
+    start = True
+    for k, w in enumerate(_CASED.findall(text.replace("-", " "))):
+        if w == "A" and not start:
+            out.add(k)
+        start = w in (".", "!", "?", ";")
+    return out
+
+
 def tokenize(text: str) -> list[Token]:
     words = normalise(text)
+    same = len(words) == len(_CASED.findall(text.replace("-", " ")))
+    capitals = _capital_letters(text) if same else set()
     lex = lexicon()
     longest = max_phrase_words()
     out: list[Token] = []
@@ -104,6 +125,10 @@ def tokenize(text: str) -> list[Token]:
         w = words[i]
         if w in (",", ".", "?"):
             out.append(Token(w, "PUNCT", w, len(out)))
+            i += 1
+            continue
+        if i in capitals:
+            out.append(Token("a", "LETTER", "A", len(out)))
             i += 1
             continue
         for n in range(min(longest, len(words) - i), 0, -1):
@@ -130,6 +155,7 @@ def _unknown(word: str, index: int) -> Token:
     return Token(word, "WORD", word, index)
 
 
+_ARRANGEMENT_NOUNS = frozenset({"stack", "pile", "tower", "row", "line", "heap", "column"})
 _LETTER_NEIGHBOURS = frozenset({"REL", "PUNCT", "CONJ", "EXCEPT", "VERB", "QUESTION"})
 
 
@@ -142,6 +168,8 @@ def _letters(tokens: list[Token]) -> None:
         after = tokens[k + 1] if k + 1 < len(tokens) else None
         after_the = before is not None and before.is_("DET", "the")
         ends = after is None or after.kind in _LETTER_NEIGHBOURS or after.text in ("on top",)
+        if after is not None and after.text in _ARRANGEMENT_NOUNS:
+            continue  # 'in a stack', 'into a row': a verb that is also the noun after 'a'
         if after_the or (ends and before is not None and before.kind != "VERB"):
             tokens[k] = Token("a", "LETTER", "A", k)
 

@@ -8,11 +8,12 @@ from collections.abc import Callable
 from typing import Any
 
 from pfea_cli.agent.brain import Brain
-from pfea_cli.agent.loop import AgentLoop, RunResult
+from pfea_cli.agent.loop import AgentLoop, Prepared, RunResult
 from pfea_cli.agent.rules import RulesBrain
 from pfea_cli.config import Config
 from pfea_cli.messages import Observation
 from pfea_cli.rigs.sim_rig import Rig, make_rig
+from pfea_cli.sim.recorder import Recorder, RecordError
 from pfea_cli.sim.tasks import Task, find_task
 
 log = logging.getLogger(__name__)
@@ -81,16 +82,21 @@ class AgentSession:
             cfg, scene, seed, replace=task.replace if task else None, gui=gui
         )
         self._report = report or (lambda line: None)
+        self.world = self.rig.world if isinstance(self.rig, Rig) else None
+        """The simulated world (None on a real arm): its caption shows what pfea is doing."""
+        self.initial = self.rig.truth() if isinstance(self.rig, Rig) else None
+        """The simulated scene's true starting state (for `unmoved` and 'the leftmost ...')."""
         self.loop = AgentLoop(
             self.brain,
             self.rig.skills,
             self.rig.detector,
             cfg.agent.max_attempts,
-            report=lambda line: self._report(line),
+            report=self._reported,
             fallback=fallback,
             near_miss_max_ratio=cfg.agent.near_miss_max_ratio,
             still_thinking_s=cfg.agent.still_thinking_s,
         )
+        self.loop.progress = self._caption
         self._seen: tuple[float, Observation] | None = None
         self.gate = None
         if dry_run:
@@ -98,17 +104,51 @@ class AgentSession:
 
             self.gate = DryRun(cfg, self.brain, self.rig, lambda line: self._report(line), fallback)
 
-    def run(self, instruction: str, ask: Callable[[str], str | None] | None = None) -> RunResult:
-        """`ask` puts a question to the user (ambiguity) and returns the answer, or None."""
+    def _reported(self, line: str) -> None:
+        self._caption(line)
+        self._report(line)
+
+    def _caption(self, line: str) -> None:
+        if self.world is not None:
+            self.world.caption = line
+
+    def record(self, path: str) -> Recorder:
+        """Start a video of what happens next in the simulated world (sim/recorder.py); the
+        recorder's save() writes the file."""
+        if self.world is None:
+            raise SessionError("--record films the simulated world; the real arm has no video")
+        try:
+            return Recorder(self.world, path, self.cfg.record)
+        except RecordError as exc:
+            raise SessionError(str(exc)) from None
+
+    def run(
+        self,
+        instruction: str,
+        ask: Callable[[str], str | None] | None = None,
+        prepared: Prepared | None = None,
+    ) -> RunResult:
+        """`ask` puts a question to the user (ambiguity) and returns the answer, or None;
+        `prepared`: what prepare() made of the same instruction."""
         self.loop.ask = ask
         seen, self._seen = self._seen, None
         fresh = seen is not None and time.monotonic() - seen[0] <= SEEN_MAX_AGE_S
         try:
             if self.gate is not None:
                 return self.gate.run(instruction)
-            return self.loop.run(instruction, seen=seen[1] if fresh and seen else None)
+            return self.loop.run(
+                instruction, seen=seen[1] if fresh and seen else None, prepared=prepared
+            )
         finally:
             self.loop.ask = None
+
+    def prepare(self, text: str) -> Prepared | None:
+        """Plan `text` ahead on the look hints() took (the daemon, while the endpoint's silence
+        runs); None without a fresh look or with a dry-run gate (it rehearses first)."""
+        seen = self._seen
+        if seen is None or self.gate is not None or time.monotonic() - seen[0] > SEEN_MAX_AGE_S:
+            return None
+        return self.loop.prepare(text, seen[1])
 
     def hints(self) -> list[str]:
         """Labels of what the camera sees now: vocabulary to bias speech recognition with. The
@@ -122,6 +162,8 @@ class AgentSession:
         task = self.task or find_task(instruction, self.scene)
         if task is None:
             return None
+        if isinstance(self.rig, Rig):
+            return self.rig.goal_problems(task.goal, self.initial)
         return self.rig.goal_problems(task.goal)
 
     # --- the daemon's CommandHandler protocol ---
@@ -131,12 +173,13 @@ class AgentSession:
         text: str,
         report: Callable[[str], None],
         ask: Callable[[str], str | None] | None = None,
+        prepared: Prepared | None = None,
     ) -> bool:
         previous = self._report
         self._report = report
         try:
             self.rig.arm.clear_stop()
-            return self.run(text, ask=ask).success
+            return self.run(text, ask=ask, prepared=prepared).success
         finally:
             self._report = previous
 

@@ -14,7 +14,9 @@
 Replies are served in the order queued, one per POST /v1/chat/completions. An empty queue answers
 HTTP 418 so a test that forgot a reply fails loudly instead of retrying. A request the server
 rejects for what it asks (a response_format type, an image) takes no reply off the queue, as a
-real server validates a request before it generates anything.
+real server validates a request before it generates anything. GET /v1/models lists
+`server.models`; with `server.api_key` set, a request without `Authorization: Bearer <that key>`
+is answered 401, as hosted endpoints do.
 """
 
 from __future__ import annotations
@@ -63,6 +65,10 @@ class ChatServer:
         'json_object'."""
         self.format_error = (500, "")
         self.images_rejected: tuple[int, str] | None = None
+        self.models: list[str] = ["scripted"]
+        """What GET /v1/models lists."""
+        self.api_key = ""
+        """When set, requests must carry `Authorization: Bearer <api_key>` (else HTTP 401)."""
         self._httpd = _Server(("127.0.0.1", 0), self._handler())
         self._thread = threading.Thread(
             target=self._httpd.serve_forever, kwargs={"poll_interval": 0.05}, daemon=True
@@ -176,6 +182,26 @@ class ChatServer:
             def log_message(self, format: str, *args: Any) -> None:  # noqa: A002
                 pass
 
+            def _unauthorized(self) -> bool:
+                if not server.api_key:
+                    return False
+                if self.headers.get("Authorization", "") == f"Bearer {server.api_key}":
+                    return False
+                body = {"error": {"message": "Incorrect API key provided", "code": 401}}
+                self._send(401, json.dumps(body).encode())
+                return True
+
+            def do_GET(self) -> None:  # noqa: N802
+                if self._unauthorized():
+                    return
+                if self.path.rstrip("/") != "/v1/models":
+                    self._send(404, json.dumps({"error": {"message": "unknown path"}}).encode())
+                    return
+                listed = [
+                    {"id": m, "object": "model", "owned_by": "scripted"} for m in server.models
+                ]
+                self._send(200, json.dumps({"object": "list", "data": listed}).encode())
+
             def do_POST(self) -> None:  # noqa: N802
                 length = int(self.headers.get("Content-Length") or 0)
                 raw = self.rfile.read(length)
@@ -191,6 +217,8 @@ class ChatServer:
                             "body": body,
                         }
                     )
+                if self._unauthorized():
+                    return
                 if self.path.rstrip("/") != "/v1/chat/completions":
                     self._send(404, json.dumps({"error": {"message": "unknown path"}}).encode())
                     return

@@ -12,7 +12,14 @@ from pfea_cli.knowledge.geometry import DEFAULT_VIEW, footprint_gap
 from pfea_cli.messages import ObjectView
 from pfea_cli.rigs.sim_rig import make_rig
 from pfea_cli.skills import sandbox
-from pfea_cli.skills.placement import moved_to, spot_beside, where_it_rests
+from pfea_cli.skills.placement import (
+    in_the_way,
+    moved_to,
+    spot_beside,
+    spot_between,
+    turned,
+    where_it_rests,
+)
 
 
 def box(name, x, y, size=0.04) -> ObjectView:
@@ -47,6 +54,27 @@ def test_a_taken_spot_is_avoided() -> None:
     assert spot_beside(APPLE, CUP, [APPLE, CUP, *wall], "left", DEFAULT_VIEW) is None
 
 
+def test_a_long_object_is_turned_a_quarter_when_lengthwise_it_does_not_fit() -> None:
+    lo, hi = (0.45, -0.10, 0.0), (0.55, 0.10, 0.03)  # 10 x 20 cm, long across the row
+    long = ObjectView("ruler", "ruler", "tool", "gray", (0.5, 0.0, 0.015), lo, hi)
+    long = moved_to(long, 0.7, 0.3, 0.0)
+    assert turned(long).aabb_max[0] - turned(long).aabb_min[0] == pytest.approx(0.2)
+    cup = box("cup", 0.5, 0.0)
+
+    def in_workspace(v: ObjectView) -> bool:  # no room further left than 20 cm from the cup
+        return v.aabb_min[1] > -0.2
+
+    spot = spot_beside(long, cup, [long, cup], "left", DEFAULT_VIEW, in_workspace)
+    assert spot is not None and spot.turn == pytest.approx(1.5708, abs=1e-3)
+
+
+def test_what_is_in_the_way_is_named() -> None:
+    wall = [box(f"w{i}", 0.4 + 0.05 * i, -0.1) for i in range(5)]
+    named = in_the_way(APPLE, CUP, [APPLE, CUP, *wall], "left", DEFAULT_VIEW)
+    assert named and set(named) <= {w.label for w in wall}
+    assert in_the_way(APPLE, CUP, [APPLE, CUP], "left", DEFAULT_VIEW) == []
+
+
 def test_no_side_takes_the_nearest_free_one() -> None:
     assert spot_beside(APPLE, CUP, [APPLE, CUP], "", DEFAULT_VIEW).side in ("right", "front")
     right = spot_beside(box("apple", 0.5, 0.3, size=0.06), CUP, [CUP], "", DEFAULT_VIEW)
@@ -61,6 +89,22 @@ def test_outside_the_allowed_area_there_is_no_spot() -> None:
     assert spot_beside(APPLE, CUP, [CUP], "right", DEFAULT_VIEW, in_workspace) is not None
     with pytest.raises(ValueError, match="side must be one of"):
         spot_beside(APPLE, CUP, [CUP], "above", DEFAULT_VIEW)
+
+
+def test_the_spot_between_is_near_both_and_clear_of_others() -> None:
+    plate = box("plate", 0.5, 0.2)
+    spot = spot_between(APPLE, CUP, plate, [APPLE, CUP, plate])
+    assert spot is not None
+    there = moved_to(APPLE, spot.x, spot.y, 0.0)
+    for ref in ("cup", "plate"):
+        assert goals.holds([CUP, plate, there], [{"pred": "near", "objects": "apple",
+                                                  "reference": ref}])  # fmt: skip
+    assert 0.0 < spot.y < 0.2
+    blocker = box("pear", 0.5, 0.1)  # right on the line: the spot moves off it or there is none
+    moved = spot_between(APPLE, CUP, plate, [APPLE, CUP, plate, blocker])
+    assert moved is None or footprint_gap(moved_to(APPLE, moved.x, moved.y, 0.0), blocker) > 0.0
+    far = box("plate", 0.5, 0.6)  # 56 cm apart: nothing is near both
+    assert spot_between(APPLE, CUP, far, [APPLE, CUP, far]) is None
 
 
 def test_where_it_rests_says_what_happened() -> None:
@@ -86,8 +130,10 @@ def test_sandbox_fills_in_the_optional_side() -> None:
     assert call.args == ("apple", "cup", "")
     (call,) = sandbox.parse_program('vlamove.put_near("apple", "cup", side="left")')
     assert call.args == ("apple", "cup", "left")
-    with pytest.raises(sandbox.SandboxError, match="`side` must be a str literal"):
+    with pytest.raises(sandbox.SandboxError, match="`side` of .* must be a string, not a number"):
         sandbox.parse_program('vlamove.put_near("apple", "cup", 3)')
+    with pytest.raises(sandbox.SandboxError, match="must be one of \"left\", .* not 'up'"):
+        sandbox.parse_program('vlamove.put_near("apple", "cup", side="up")')
     with pytest.raises(sandbox.SandboxError, match="missing reference"):
         sandbox.parse_program('vlamove.put_near("apple")')
 
@@ -113,6 +159,23 @@ def test_put_the_apple_beside_the_cup_in_scene_4(side, seed) -> None:
         {"pred": "near", "objects": "apple", "reference": "cup"},
         {"pred": "unmoved", "objects": ["banana", "orange", "pear", "cup", "plate"]},
     ]
+    assert goals.check(truth, goal, initial=initial) == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1, 3])
+def test_put_the_apple_between_the_cup_and_the_plate_in_scene_4(seed) -> None:
+    with make_rig(Config(), 4, seed) as rig:
+        initial = rig.world.true_views()
+        result = rig.skills.put_between("apple", "cup", "plate")
+        rig.world.settle()
+        truth = rig.world.true_views()
+    goal = [
+        {"pred": "near", "objects": "apple", "reference": "cup"},
+        {"pred": "near", "objects": "apple", "reference": "plate"},
+        {"pred": "unmoved", "objects": ["banana", "orange", "pear", "cup", "plate"]},
+    ]
+    assert result.ok, result.message  # seed 0: cup and plate 9 cm apart, the apple 6 cm wide
     assert goals.check(truth, goal, initial=initial) == []
 
 
