@@ -138,7 +138,7 @@ class Plan:
     expected_outcome: str
     """Result-oriented description of the finished scene (what the evaluator is told)."""
     goal: tuple[dict[str, Any], ...] = ()
-    """Machine-checkable form of expected_outcome (goal predicates, see sim/goals.py)."""
+    """Machine-checkable form of expected_outcome (goal predicates, see knowledge/goals.py)."""
     message: str = ""
     """What to say instead of acting (a question, "I don't see a pear"); empty when acting."""
     choices: tuple[str, ...] = ()
@@ -148,6 +148,10 @@ class Plan:
     replaces ('it'); '' when the answer completes the instruction ('in the box')."""
     asks: bool = False
     """`message` is a question: the answer (with `choices`, one of them) lets pfea go on."""
+    unchecked: str = ""
+    """The part of the expected outcome `goal` cannot express, for an LLM evaluator to judge."""
+    note: str = ""
+    """Said before the plan: which brain planned it and why ('the LLM planned this')."""
 
     @property
     def refused(self) -> bool:
@@ -176,3 +180,21 @@ class SkillResult:
 class Verdict:
     success: bool
     reason: str
+
+
+class Said(str):
+    """A line the agent reports, tagged with what kind of line it is: the CLI prints every
+    line; the voice daemon speaks by kind (say less: an acknowledgement, failures, the end).
+
+    kind: 'plan' (with `ack`, the short acknowledgement to speak instead of the plan), 'step',
+    'failed' (a step failed), 'retry' (not done yet, trying again), 'note' (something the user
+    must hear: a corrected word, a brain switch), 'done' (the closing sentence)."""
+
+    kind: str
+    ack: str
+    milestone: bool
+
+    def __new__(cls, text: str, kind: str = "note", ack: str = "", milestone: bool = False):
+        obj = super().__new__(cls, text)
+        obj.kind, obj.ack, obj.milestone = kind, ack, milestone
+        return obj

@@ -7,14 +7,16 @@ CLI, spoken by the daemon). Generated code only ever runs through skills/sandbox
 from __future__ import annotations
 
 import logging
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from pfea_cli.agent.brain import Brain, BrainError
+from pfea_cli.agent.brain import Brain, BrainError, clip
+from pfea_cli.agent.results import Attempt, Prepared, Refusal, RunResult
 from pfea_cli.language import dialog, near_miss
-from pfea_cli.messages import Observation, Plan, Program, SkillResult, Verdict
+from pfea_cli.messages import Observation, Plan, Program, Said, SkillResult, Verdict
 from pfea_cli.perception.detect import Detector
 from pfea_cli.skills.sandbox import SandboxError, run_program
 
@@ -23,58 +25,10 @@ log = logging.getLogger(__name__)
 Report = Callable[[str], None]
 Ask = Callable[[str], "str | None"]
 
-
-@dataclass
-class Attempt:
-    plan: Plan
-    programs: list[Program] = field(default_factory=list)
-    results: list[SkillResult] = field(default_factory=list)
-    verdict: Verdict | None = None
-
-
-@dataclass
-class RunResult:
-    instruction: str
-    attempts: list[Attempt] = field(default_factory=list)
-    success: bool = False
-    message: str = ""
-    brain: str = ""
-    timings_ms: dict[str, float] = field(default_factory=dict)
-    heard_as: str = ""
-    """The instruction after near-miss correction, when a word was corrected."""
-
-    @property
-    def moved(self) -> bool:
-        return any(r.skill != "say" for a in self.attempts for r in a.results)
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "instruction": self.instruction,
-            "heard_as": self.heard_as,
-            "brain": self.brain,
-            "success": self.success,
-            "message": self.message,
-            "attempts": [
-                {
-                    "plan": {
-                        "steps": [s.text for s in a.plan.steps],
-                        "expected_outcome": a.plan.expected_outcome,
-                        "goal": list(a.plan.goal),
-                        "message": a.plan.message,
-                    },
-                    "programs": [p.source for p in a.programs],
-                    "results": [
-                        {"skill": r.skill, "args": list(r.args), "ok": r.ok, "message": r.message}
-                        for r in a.results
-                    ],
-                    "verdict": None
-                    if a.verdict is None
-                    else {"success": a.verdict.success, "reason": a.verdict.reason},
-                }
-                for a in self.attempts
-            ],
-            "timings_ms": {k: round(v, 1) for k, v in self.timings_ms.items()},
-        }
+MAX_INSTRUCTION_CHARS = 1000
+"""Longest instruction taken; a longer one is refused before any brain sees it."""
+STILL_THINKING_EVERY_S = 30.0
+"""After the first "still thinking", how often it is said again while a brain keeps thinking."""
 
 
 @dataclass
@@ -89,6 +43,10 @@ class _Run:
     """What the skills said when they failed in the last round."""
     initial: Observation | None = None
     """The scene when the user spoke: what 'leave it where it is' refers to."""
+    brains: list[Any] = field(default_factory=list)
+    """The brains this run started with (whose LLM calls it counts)."""
+    first_plan: Plan | None = None
+    """A plan made ahead (Prepared) for the first attempt."""
 
 
 def _held_since_start(plan: Plan, initial: Observation) -> Plan:
@@ -121,7 +79,10 @@ class AgentLoop:
         use_evaluator: bool = True,
         near_miss_max_ratio: float = 0.0,
         ask: Ask | None = None,
+        still_thinking_s: float = 0.0,
     ) -> None:
+        self.still_thinking_s = still_thinking_s
+        """Say "still thinking" when a brain call takes this long (0: never)."""
         self.brain = brain
         self.skills = skills
         self.detector = detector
@@ -132,6 +93,8 @@ class AgentLoop:
         self.near_miss_max_ratio = near_miss_max_ratio
         self.ask = ask
         """Puts a question to the user; their answer, or None (timeout, nobody) to cancel."""
+        self.progress: Report | None = None
+        """Told 'Step i of n: <step>' as each step starts (a window's or video's caption)."""
         self.stopped = False
 
     def _timed(self, result: RunResult, stage: str, fn: Callable[[], Any]) -> Any:
@@ -143,27 +106,85 @@ class AgentLoop:
                 result.timings_ms.get(stage, 0.0) + (time.perf_counter() - t) * 1000
             )
 
-    def _think(self, result: RunResult, stage: str, fn: Callable[[Brain], Any]) -> Any:
-        """Call the brain; on an unreachable LLM switch to the fallback brain once and say so."""
+    def _pondering(self, result: RunResult, stage: str, fn: Callable[[], Any]) -> Any:
+        """`fn` timed, saying "still thinking" while it takes long (from a timer thread)."""
+        if self.still_thinking_s <= 0:
+            return self._timed(result, stage, fn)
+        done = threading.Event()
+
+        def nag() -> None:
+            wait, started = self.still_thinking_s, time.monotonic()
+            while not done.wait(wait) and not self.stopped:
+                self.report(f"Still thinking, {time.monotonic() - started:.0f} seconds so far.")
+                wait = STILL_THINKING_EVERY_S
+
+        threading.Thread(target=nag, name="pfea-still-thinking", daemon=True).start()
         try:
-            return self._timed(result, stage, lambda: fn(self.brain))
+            return self._timed(result, stage, fn)
+        finally:
+            done.set()
+
+    def _think(self, result: RunResult, stage: str, fn: Callable[[Brain], Any]) -> Any:
+        """Call the brain; on an unavailable LLM switch to the fallback brain once and say so."""
+        try:
+            return self._pondering(result, stage, lambda: fn(self.brain))
         except BrainError as exc:
             from pfea_cli.agent.llm import LlmUnavailable
 
-            if self.fallback is None or not isinstance(exc, LlmUnavailable):
+            if self.fallback is None or not isinstance(exc, LlmUnavailable) or self.stopped:
                 raise
             self.report(
-                f"The {self.brain.name} brain is unreachable ({exc}); using the {self.fallback.name} brain."  # noqa: E501
+                Said(
+                    f"The LLM is unavailable ({clip(exc)}); using the built-in "
+                    f"{self.fallback.name} planner."
+                )
             )
             self.brain, self.fallback = self.fallback, None
             result.brain = self.brain.name
-            return self._timed(result, stage, lambda: fn(self.brain))
+            return self._pondering(result, stage, lambda: fn(self.brain))
 
-    def run(self, instruction: str, seen: Observation | None = None) -> RunResult:
+    def _brains(self) -> list[Any]:
+        return [b for b in (self.brain, self.fallback) if b is not None]
+
+    def prepare(self, instruction: str, obs: Observation) -> Prepared:
+        """Correct and plan `instruction` on `obs` without acting or reporting."""
+        text = instruction
+        if self.near_miss_max_ratio > 0:
+            text, _ = near_miss.correct(instruction, obs, self.near_miss_max_ratio)
+        try:
+            plan: Plan | None = self.brain.plan(text, obs, "")
+        except BrainError:
+            plan = None
+        first = ""
+        if plan is not None:
+            steps = [s.text for s in plan.steps]
+            first = dialog.acknowledge(text, steps) if steps else plan.message
+        return Prepared(instruction, obs, plan, first)
+
+    def run(
+        self, instruction: str, seen: Observation | None = None, prepared: Prepared | None = None
+    ) -> RunResult:
         """`seen`: an observation of the scene as it is now, already taken (the daemon's look
-        before transcribing), used for the first attempt instead of observing again."""
+        before transcribing), used for the first attempt instead of observing again;
+        `prepared`: the same instruction planned ahead on such an observation."""
         run = _Run(RunResult(instruction, brain=self.brain.name), instruction)
+        if prepared is not None and prepared.instruction == instruction:
+            seen, run.first_plan = prepared.obs, prepared.plan
         self.stopped = False
+        if len(instruction) > MAX_INSTRUCTION_CHARS:
+            self._finish(run.result, f"That instruction is {len(instruction)} characters long; "
+                         f"say it in under {MAX_INSTRUCTION_CHARS}. Nothing moved.")  # fmt: skip
+            return run.result
+        start = {id(b): len(getattr(b, "llm_calls", ())) for b in self._brains()}
+        try:
+            return self._rounds(run, seen)
+        finally:
+            for b in {id(b): b for b in [*self._brains(), *run.brains]}.values():
+                calls = list(getattr(b, "llm_calls", ()))
+                run.result.llm_calls += calls[start.get(id(b), 0) :]
+
+    def _rounds(self, run: _Run, seen: Observation | None) -> RunResult:
+        run.brains = self._brains()
         for attempt_no in range(1, self.max_attempts + 1):
             if attempt_no == 1 and seen is not None:
                 obs = seen
@@ -181,7 +202,7 @@ class AgentLoop:
             return
         text, fixes = near_miss.correct(run.instruction, obs, self.near_miss_max_ratio)
         for fix in fixes:
-            self.report(fix.note[:1].upper() + fix.note[1:] + ".")
+            self.report(Said(fix.note[:1].upper() + fix.note[1:] + "."))
         run.instruction = text
         run.result.heard_as = text if fixes else ""
 
@@ -189,9 +210,17 @@ class AgentLoop:
         """One round of plan -> execute -> evaluate; True when the run is over."""
         result = run.result
         try:
-            plan = self._think(result, "plan", lambda b: b.plan(run.instruction, obs, run.feedback))
+            plan, run.first_plan = run.first_plan, None
+            if plan is None:
+                plan = self._think(
+                    result, "plan", lambda b: b.plan(run.instruction, obs, run.feedback)
+                )
         except BrainError as exc:
-            return self._finish(result, f"I could not plan that: {exc}")
+            if self.stopped:
+                return self._finish(result, "Stopped; nothing moved.")
+            return self._finish(result, f"I could not plan that: {clip(exc, 300)}")
+        if plan.note:
+            self.report(plan.note)
         plan = _held_since_start(plan, run.initial or obs)
         if run.goal:
             # A re-plan re-reads the scene as it is now; success is still judged on what the
@@ -213,7 +242,10 @@ class AgentLoop:
             return self._nothing_to_do(result, attempt, obs)
         replan = any(a.plan.steps for a in result.attempts[:-1])
         header = f"New plan (attempt {attempt_no})" if replan else "Plan"
-        self.report(f"{header}: " + " ".join(f"{i}) {s.text}" for i, s in enumerate(plan.steps, 1)))
+        steps = [clip(s.text) for s in plan.steps]
+        ack = dialog.acknowledge(run.instruction, steps) if not replan else ""
+        text = f"{header}: " + " ".join(f"{i}) {s}" for i, s in enumerate(steps, 1))
+        self.report(Said(text, "plan", ack=ack))
         self._execute(result, attempt, obs, run.feedback)
         if self.stopped:
             return self._finish(result, "Stopped.")
@@ -242,10 +274,16 @@ class AgentLoop:
                 result, "evaluate", lambda b: b.evaluate(attempt.plan, after)
             )
         except BrainError as exc:
-            verdict = Verdict(False, f"the evaluator failed: {exc}")
-        if verdict.success and not any(r.skill != "say" for r in attempt.results):
-            # Nothing ran this round, and the goal did not hold before it: not done.
-            verdict = Verdict(False, "none of the steps ran")
+            if self.stopped:
+                return self._finish(result, "Stopped.")
+            verdict = Verdict(False, f"the evaluator failed: {clip(exc, 300)}")
+        moves = [r for r in attempt.results if r.skill != "say"]
+        if verdict.success and not any(r.ok for r in moves):
+            # Nothing ran (or all of it failed) this round, and the goal did not hold before it
+            # (else the plan would have had no steps): not done, whatever the evaluator says.
+            verdict = Verdict(
+                False, "none of the steps succeeded" if moves else "none of the steps ran"
+            )
         attempt.verdict = verdict
         if verdict.success:
             result.success = True
@@ -257,17 +295,22 @@ class AgentLoop:
         run.failed = failed
         run.feedback = verdict.reason
         more = attempt_no < self.max_attempts
-        self.report(f"Not done yet: {verdict.reason}." + (" Trying again." if more else ""))
+        self.report(
+            Said(
+                f"Not done yet: {clip(verdict.reason, 300)}." + (" Trying again." if more else ""),
+                "retry",
+            )
+        )
         return False
 
     def _finish(self, result: RunResult, message: str) -> bool:
         result.message = message
-        self.report(message[:1].upper() + message[1:])
+        self.report(Said(message[:1].upper() + message[1:], "done"))
         return True
 
     def _give_up(self, result: RunResult, feedback: str) -> RunResult:
         result.message = f"I gave up after {self.max_attempts} attempts; still left: {feedback}"
-        self.report(result.message)
+        self.report(Said(result.message, "done"))
         return result
 
     def _clarify(self, instruction: str, plan: Plan) -> str | None:
@@ -291,47 +334,62 @@ class AgentLoop:
         self, result: RunResult, attempt: Attempt, obs: Observation, feedback: str
     ) -> None:
         n = len(attempt.plan.steps)
-        for i, step in enumerate(attempt.plan.steps):
+        for i in range(n):
             if self.stopped:
                 return
+            if self.progress is not None:
+                self.progress(f"Step {i + 1} of {n}: {attempt.plan.steps[i].text}")
+            ran = self._run_step(result, attempt, i, obs, feedback)
+            if ran is None:
+                continue
+            program, results = ran
+            attempt.programs.append(program)
+            attempt.results += results
+            failed = next((r for r in results if not r.ok), None)
+            if failed is not None:
+                self.report(Said(f"Step {i + 1} of {n}: {failed.message}.", "failed"))
+            else:
+                last = [r for r in results if r.skill != "say"]
+                msg = clip(last[-1].message if last else program.reply, 200)
+                # a long task says where it is once, halfway
+                halfway = n >= 4 and i + 1 == n // 2
+                text = f"Step {i + 1} of {n}: {msg[:1].upper() + msg[1:]}."
+                self.report(Said(text, "step", milestone=halfway))
+
+    def _run_step(
+        self, result: RunResult, attempt: Attempt, i: int, obs: Observation, feedback: str
+    ) -> tuple[Program, list[SkillResult]] | None:
+        """Convert step i and run it through the sandbox, once more with the refusal's reason
+        when the sandbox refuses it; what ran, or None (each refusal is kept in `attempt`)."""
+        step, n = attempt.plan.steps[i], len(attempt.plan.steps)
+        for _ in (0, 1):  # the converter's code, and once more after a refusal
             try:
                 program: Program = self._think(
                     result, "convert", lambda b: b.convert(step, i, obs, feedback)
                 )
             except BrainError as exc:
-                self.report(f"Step {i + 1} of {n}: I could not turn it into code ({exc}).")
-                continue
-            results = None
-            for retry in (0, 1):
-                try:
-                    results = self._timed(
-                        result, "execute", lambda: run_program(program.source, self.skills)
-                    )
-                    break
-                except SandboxError as exc:
-                    reason = exc.reason
-                    log.info("sandbox rejected step %d: %s", i + 1, reason)
-                    if retry:
-                        self.report(f"Step {i + 1} of {n}: refused unsafe code ({reason}).")
-                        break
-                    try:
-                        program = self._think(
-                            result, "convert", lambda b: b.convert(step, i, obs, reason)
-                        )
-                    except BrainError as exc2:
-                        self.report(f"Step {i + 1} of {n}: I could not turn it into code ({exc2}).")
-                        break
-            attempt.programs.append(program)
-            if results is None:
-                continue
-            attempt.results += results
-            failed = next((r for r in results if not r.ok), None)
-            if failed is not None:
-                self.report(f"Step {i + 1} of {n}: {failed.message}.")
-            else:
-                last = [r for r in results if r.skill != "say"]
-                msg = last[-1].message if last else program.reply
-                self.report(f"Step {i + 1} of {n}: {msg[:1].upper() + msg[1:]}.")
+                if self.stopped:
+                    return None
+                replies = getattr(exc, "replies", ())
+                attempt.refused.append(Refusal(i + 1, replies[-1] if replies else "", str(exc)))
+                said = f"Step {i + 1} of {n}: I could not turn it into code ({clip(exc)})."
+                self.report(Said(said, "failed"))
+                return None
+            try:
+                return program, self._timed(
+                    result, "execute", lambda: run_program(program.source, self.skills)
+                )
+            except SandboxError as refused:
+                feedback = refused.reason
+                attempt.refused.append(Refusal(i + 1, program.source, feedback))
+                log.info("sandbox rejected step %d: %s", i + 1, feedback)
+        self.report(Said(f"Step {i + 1} of {n}: refused unsafe code ({clip(feedback)}).", "failed"))
+        return None
 
     def stop(self) -> None:
+        """Halt: no further step starts, and a brain call in flight (an LLM request) ends."""
         self.stopped = True
+        for brain in self._brains():
+            halt = getattr(brain, "stop", None)
+            if halt is not None:
+                halt()

@@ -32,6 +32,8 @@ class Draft:
     goal: list[dict[str, Any]] = field(default_factory=list)
     outcome: list[str] = field(default_factory=list)
     moved: set[str] = field(default_factory=set)
+    dests: set[str] = field(default_factory=set)
+    """Where earlier clauses put things ('on one plate ... and the pear on the other')."""
     anchors: set[str] = field(default_factory=set)
     """Objects others are placed on or next to: they must stay where they are too."""
     picked: list[tuple[Pick, list[ObjectView]]] = field(default_factory=list)
@@ -99,17 +101,17 @@ def _place(p: Place, scene: Scene, draft: Draft) -> None:
     objs = [o for o in resolve(ref, scene) if o.name not in draft.moved or p.objects.names]
     if not objs:
         return  # 'clear the table, everything goes into the box': said twice, done once
-    if p.objects.quantity in ("some", "half") and not p.objects.rest:
+    if p.objects.quantity in ("some", "half") and not p.objects.rest and not spread:
         scene.rest_of = list(objs)  # 'some of the fruits here and the rest there'
         objs = sorted(objs, key=_size)[: max(1, len(objs) // 2)]
     if p.relation == "between" and not spread:
-        raise Refusal("I can't put things between two others yet; say 'next to' one of them")
+        return _between(p, objs, scene, draft)
     if p.relation in SIDE:
         return _beside(p, objs, scene, draft)
     match = p.dest[0].match if p.dest else ""
     if match:
         return _matched(objs, scene, p, match, draft)
-    dests = _destinations(p, objs, scene)
+    dests = _destinations(p, objs, scene, draft)
     if p.spread or p.per_dest or (len(dests) > 1 and not _is_choice(p)):
         return _spread(p, objs, dests, draft)
     if len(dests) > 1:  # 'either the green or the blue bowl': the first will do
@@ -137,8 +139,10 @@ def _refuse_location(p: Place, scene: Scene) -> None:
     raise Refusal(f"{lead}I can't put {what} {where}")
 
 
-def _destinations(p: Place, objs: list[ObjectView], scene: Scene) -> list[ObjectView]:
+def _destinations(p: Place, objs: list[ObjectView], scene: Scene, draft: Draft) -> list[ObjectView]:
     if not p.dest:
+        if not p.tidy:  # 'put the cup': where?
+            raise Refusal(f"where should I put {the(objs)}?", asks=True)
         return [_default_dest(objs, scene)]
     out: list[ObjectView] = []
     for ref in p.dest:
@@ -146,7 +150,16 @@ def _destinations(p: Place, objs: list[ObjectView], scene: Scene) -> list[Object
         for r in refs:
             many = p.spread or p.per_dest or r.plural
             relation = "in" if p.relation == "between" else p.relation
-            found = resolve_dest(r.with_(plural=bool(many) or r.plural), relation, scene)
+            if r.rest:  # 'the other (plate)': a destination no earlier clause used
+                found = [
+                    d
+                    for d in resolve_dest(r.with_(rest=False, plural=True), relation, scene)
+                    if d.name not in draft.dests
+                ]
+                if len(found) != 1:
+                    raise Refusal(f"which one do you mean by '{r.words}'?")
+            else:
+                found = resolve_dest(r.with_(plural=bool(many) or r.plural), relation, scene)
             out += [d for d in found if d not in out and d.name not in {o.name for o in objs}]
     if not out:
         raise Refusal(f"I don't see where to put {the(objs)}")
@@ -187,6 +200,7 @@ def _into(
     draft.outcome.append(f"{the(objs)} {'is' if len(objs) == 1 else 'are'} {rel} {where}")
     draft.moved |= {o.name for o in objs}
     draft.anchors.add(dest.name)
+    draft.dests.add(dest.name)
 
 
 def _onto(objs: list[ObjectView], base: ObjectView, draft: Draft) -> None:
@@ -222,6 +236,22 @@ def _beside(p: Place, objs: list[ObjectView], scene: Scene, draft: Draft) -> Non
                          f"{_side_words(p.relation)} the {anchor.label}")  # fmt: skip
     draft.moved |= {o.name for o in objs}
     draft.anchors.add(anchor.name)
+
+
+def _between(p: Place, objs: list[ObjectView], scene: Scene, draft: Draft) -> None:
+    """'put the eraser between the stapler and the box'."""
+    pool = list(scene.obs.objects)
+    refs = [resolve(r.with_(plural=False), scene, pool)[0] for r in p.dest]
+    if len(refs) != 2 or len(objs) != 1:
+        raise Refusal("between which two? Say for example 'between the cup and the plate'")
+    (o,), (a, b) = objs, refs
+    clauses = [{"pred": "near", "objects": [o.name], "reference": r.name} for r in (a, b)]
+    text = f"Put the {o.label} between the {a.label} and the {b.label}."
+    draft.add(Step(text, "put_between", (o.label, a.label, b.label)), None)
+    draft.goal += clauses
+    draft.outcome.append(f"the {o.label} is between the {a.label} and the {b.label}")
+    draft.moved.add(o.name)
+    draft.anchors |= {a.name, b.name}
 
 
 def _side_words(relation: str) -> str:

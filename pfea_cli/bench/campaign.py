@@ -78,13 +78,14 @@ def plan(out_dir: Path, args: RunArgs, cfg: Config, resume: bool) -> Plan:
 
 
 def resumed_args(out_dir: Path, cfg: Config) -> RunArgs:
-    """RunArgs from DIR/run.json; a JournalError when the config differs (bench settings aside,
-    they say how to run, not what)."""
+    """RunArgs from DIR/run.json; a JournalError when the config differs (bench and record
+    settings aside, they say how to run, not what)."""
     run = read_run(out_dir)
     known = {f.name for f in dataclasses.fields(RunArgs)}
     args = RunArgs(**{k: v for k, v in run.get("args", {}).items() if k in known})
-    then = {k: v for k, v in run.get("config", {}).items() if k != "bench"}
-    now = {k: v for k, v in config_json(args.config(cfg)).items() if k != "bench"}
+    how = ("bench", "record")  # how to run and what to film, not what
+    then = {k: v for k, v in run.get("config", {}).items() if k not in how}
+    now = {k: v for k, v in config_json(args.config(cfg)).items() if k not in how}
     changed = sorted(k for k in then.keys() | now.keys() if then.get(k) != now.get(k))
     if changed:
         raise JournalError(

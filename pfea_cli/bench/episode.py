@@ -9,6 +9,7 @@ import zlib
 from typing import Any
 
 from pfea_cli.agent.loop import AgentLoop, Ask, RunResult
+from pfea_cli.bench import videos
 from pfea_cli.bench.agents import BlindRulesBrain, DirectConverterBrain
 from pfea_cli.bench.scoring import judge
 from pfea_cli.config import Config
@@ -150,10 +151,13 @@ def run_episode(
         return None
 
     t0, cpu0 = time.perf_counter(), time.process_time()
+    # The paper's prompted tasks come with worked examples, its unprompted ones without.
+    cfg = dataclasses.replace(cfg, agent=dataclasses.replace(cfg.agent, prompted=task.prompted))
     try:
         with make_rig(cfg, task.scene, seed, replace=task.replace) as rig:
             initial = rig.truth()
             loop = make_agent_loop(agent, cfg, rig, brain, ask=ask)
+            film = videos.film(cfg, rig.world, loop, record)
             result = loop.run(task.instruction)
             final = rig.truth()
             outcome = judge(task, result.success, result.message, questions, initial, final)
@@ -173,7 +177,12 @@ def run_episode(
                 render_s=round(rig.world.render_s, 3),
                 physics_steps=rig.world.steps,
                 assists=rig.world.arm.gripper.assists,
+                llm=result.llm_usage(),
+                brain=result.brain,
+                plans=[[s.text for s in a.plan.steps] or [a.plan.message] for a in result.attempts],
             )
+            if film is not None:
+                film.finish()
     except Exception as exc:  # a crash is a failed trial with its error, never the end of the run
         record["error"] = f"{type(exc).__name__}: {exc}"
         record["traceback"] = traceback.format_exc(limit=5)

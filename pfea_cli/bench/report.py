@@ -10,6 +10,7 @@ from pathlib import Path
 from statistics import mean
 from typing import Any
 
+from pfea_cli.bench.llm_usage import llm_section
 from pfea_cli.bench.report_corpus import corpus_sections, false_done, is_blind, part_summary
 from pfea_cli.sim.tasks import Task, real_tasks
 
@@ -205,9 +206,10 @@ def _failures(records: list[dict[str, Any]], tasks: list[Task]) -> list[str]:
                 f"pfea run --task {task.id} --seed {r['seed']} {shlex.quote(task.instruction)}"
             )
             replay = f" — replay: `{command}`"
+        video = f" — video: [{r['video']}]({r['video']})" if r.get("video") else ""
         lines.append(
             f"- {r['agent']} {r['task']} trial {r['trial']} (seed {r['seed']}): "
-            f"{why}{said}{asked}{replay}"
+            f"{why}{said}{asked}{replay}{video}"
         )
     return lines
 
@@ -256,7 +258,8 @@ def write(
         "json": out_dir / "trials.json",
         "plot": out_dir / "success.png",
     }
-    paths["report"].write_text(markdown(records, tasks, agents, wall_s, command, status))
+    text = markdown(records, tasks, agents, wall_s, command, status) + llm_section(records)
+    paths["report"].write_text(text)
     summary = {"parts": part_summary(records, tasks, agents), "false_done": false_done(records)}
     paths["json"].write_text(
         json.dumps(

@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from collections.abc import Callable
 from typing import Annotated, Any
 
 import typer
-from rich.markup import escape
 
 from pfea_cli import config as config_mod
+from pfea_cli.agent.brain import clip
 from pfea_cli.cli import common as cli_common
-from pfea_cli.cli.common import GuiFlag, SeedOption, UserError, console, default
+from pfea_cli.cli.common import GuiFlag, SeedOption, UserError, console, default, plain
 from pfea_cli.sim.banner import quiet_stdout
 
 Text = str | None
@@ -50,6 +49,14 @@ Calibration = Annotated[
         help=f"real arm: extrinsics JSON ({default('camera', 'extrinsics_file')})",
     ),
 ]
+Record = Annotated[
+    Text,
+    typer.Option(
+        "--record",
+        help="write a video of the episode to FILE (.mp4, .webm, .avi or .gif; views and rate "
+        f"from [record]: {default('record', 'view')})",
+    ),
+]
 DryRun = Annotated[
     bool,
     typer.Option(
@@ -76,6 +83,7 @@ def run(
     frames: Frames = None,
     calibration: Calibration = None,
     dry_run: DryRun = False,
+    record: Record = None,
 ) -> None:
     """Carry out INSTRUCTION in a simulated scene; exit 0 when the goal holds, 1 when not."""
     with quiet_stdout():
@@ -106,16 +114,44 @@ def run(
     except OpenError as exc:
         raise UserError(str(exc), usage=cfg.arm.kind == "sim") from None
     with session:
+        recorder = _start_recording(session, record)
         if not as_json:
             _print_header(_where(cfg, scene, seed, rehearse), session.brain.name, instruction)
-        result = session.run(instruction, ask=_asker(yes, as_json))
+        result = _run_recorded(session, instruction, _asker(yes, as_json), recorder, as_json)
         problems = session.true_goal_problems(instruction)
+        if gui and not as_json and console.is_terminal and sys.stdin.isatty():
+            typer.prompt("press Enter to close the window", default="", show_default=False)
     ok = result.success and not problems
     if as_json:
         _print_json(result, scene, seed, problems, ok)
     else:
         _print_text(result, problems, ok)
     raise typer.Exit(0 if ok else 1)
+
+
+def _start_recording(session: Any, path: str | None) -> Any:
+    """The session's recorder for `--record PATH` (None without it); its errors are one line."""
+    if not path:
+        return None
+    from pfea_cli.rigs.session import SessionError
+
+    try:
+        return session.record(path)
+    except SessionError as exc:
+        raise UserError(str(exc), usage=True) from None
+
+
+def _run_recorded(session: Any, instruction: str, ask: Any, recorder: Any, as_json: bool) -> Any:
+    """session.run, and the video written afterwards (also when the run fails)."""
+    try:
+        return session.run(instruction, ask=ask)
+    finally:
+        if recorder is not None:
+            video = recorder.save()
+            if not as_json:
+                console.print(
+                    f"video: {plain(str(video))} ({recorder.frames} frames)", highlight=False
+                )
 
 
 def _run_config(
@@ -151,14 +187,16 @@ def _where(cfg: config_mod.Config, scene: int, seed: int, rehearse: bool) -> str
 
 def _print_header(where: str, brain: str, instruction: str) -> None:
     console.print(
-        f"[bold]{where}[/bold], brain [bold]{brain}[/bold]: {escape(instruction)}", highlight=False
+        f"[bold]{plain(where)}[/bold], brain [bold]{plain(brain)}[/bold]: "
+        f"{plain(clip(instruction))}",
+        highlight=False,
     )
 
 
 def _reporter(as_json: bool) -> Callable[[str], None]:
     def report(line: str) -> None:
         if not as_json:
-            console.print(f"[cyan]pfea[/cyan] {escape(line)}", highlight=False)
+            console.print(f"[cyan]pfea[/cyan] {plain(line)}", highlight=False)
 
     return report
 
@@ -168,13 +206,13 @@ def _print_json(result: Any, scene: int, seed: int, problems: list[str] | None, 
     out["scene"], out["seed"] = scene, seed
     out["true_goal"] = None if problems is None else {"holds": not problems, "problems": problems}
     out["exit_success"] = ok
-    typer.echo(json.dumps(out))
+    typer.echo(cli_common.strict_json(out))
 
 
 def _print_text(result: Any, problems: list[str] | None, ok: bool) -> None:
     if problems:
         console.print(
-            f"[yellow]simulator truth disagrees:[/yellow] {escape('; '.join(problems))}",
+            f"[yellow]simulator truth disagrees:[/yellow] {plain('; '.join(problems))}",
             highlight=False,
         )
     status = "[green]success[/green]" if ok else "[red]not done[/red]"
@@ -188,10 +226,10 @@ def _asker(yes: bool, as_json: bool) -> Callable[[str], str | None] | None:
 
         def accept(question: str) -> str:
             if not as_json:
-                console.print(f"[cyan]pfea[/cyan] {escape(question)} [dim]yes (--yes)[/dim]")
+                console.print(f"[cyan]pfea[/cyan] {plain(question)} [dim]yes (--yes)[/dim]")
             return "yes"
 
         return accept
     if as_json or not sys.stdin.isatty():
         return None
-    return lambda question: console.input(f"[cyan]pfea[/cyan] {escape(question)} ").strip() or None
+    return lambda question: console.input(f"[cyan]pfea[/cyan] {plain(question)} ").strip() or None

@@ -33,7 +33,7 @@ Trials = Annotated[
     int | None, typer.Option("--trials", help=f"trials per task ({default('bench', 'trials')})")
 ]
 Agents = Annotated[str, typer.Option("--agents", help="comma-separated")]
-Brain = Annotated[str, typer.Option("--brain", help="rules | openai")]
+Brain = Annotated[str, typer.Option("--brain", help="rules | openai | auto")]
 Workers = Annotated[
     int | None,
     typer.Option("--workers", help=f"processes ({default('bench', 'workers')}; 0 = one per core)"),
@@ -43,6 +43,14 @@ Only = Annotated[str | None, typer.Option("--only", help="comma-separated task i
 Perception = Annotated[
     str | None,
     typer.Option("--perception", help=f"detector engine ({default('perception', 'engine')})"),
+]
+Record = Annotated[
+    str | None,
+    typer.Option(
+        "--record",
+        help="none | failures | all: a video of each failed (or every) episode in OUT/videos, "
+        f"linked from report.md ({default('record', 'bench')})",
+    ),
 ]
 Out = Annotated[
     str | None, typer.Option("--out", help=f"output directory ({default('bench', 'out_dir')})")
@@ -100,6 +108,7 @@ def bench(
     only: Only = None,
     perception: Perception = None,
     out: Out = None,
+    record: Record = None,
     executor: Executor = None,
     address: Address = None,
     resume: Resume = None,
@@ -116,9 +125,11 @@ def bench(
     command = "pfea " + " ".join(shlex.quote(a) for a in sys.argv[1:])
     try:
         if resume:
+            cfg = _video_config(cfg, record, resume)
             out_dir, args = Path(resume), campaign.resumed_args(Path(resume), cfg)
         else:
-            out_dir = Path(out or cfg.bench.out_dir)
+            cfg = _video_config(cfg, record, out)
+            out_dir = Path(cfg.bench.out_dir)
             args = campaign.RunArgs(
                 suite, tasks_file, trials or cfg.bench.trials, agents, brain, seed, only, perception
             )
@@ -134,7 +145,7 @@ def bench(
     for line in report.summary_lines(records, plan.tasks, plan.agents):
         console.print(line, highlight=False)
     for kind, path in paths.items():
-        console.print(f"{kind}: {path}", highlight=False, soft_wrap=True)
+        console.print(f"{kind}: {cli_common.plain(path)}", highlight=False, soft_wrap=True)
     if interrupted:
         console.print(
             f"interrupted: {len(records)} of {len(plan.jobs)} episodes done; "
@@ -173,6 +184,22 @@ def _executor(
         )
     except (RayMissing, ValueError) as exc:
         raise UserError(str(exc), usage=isinstance(exc, ValueError)) from None
+
+
+def _video_config(cfg: config_mod.Config, record: str | None, out: str | None) -> config_mod.Config:
+    """`--out` and `--record` in the config the workers get (they write the videos)."""
+    from pfea_cli.bench.videos import MODES
+    from pfea_cli.sim.video import FORMATS
+
+    if out:
+        cfg = config_mod.replace(cfg, "bench", out_dir=out)
+    if record:
+        cfg = config_mod.replace(cfg, "record", bench=record)
+    if cfg.record.bench not in MODES:
+        raise UserError(f"unknown --record '{cfg.record.bench}'; use {', '.join(MODES)}", True)
+    if f".{cfg.record.format}" not in FORMATS:
+        raise UserError(f"unknown [record] format '{cfg.record.format}'; use mp4, webm, avi or gif")
+    return cfg
 
 
 def _run_with_progress(

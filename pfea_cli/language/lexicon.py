@@ -27,16 +27,22 @@ FILLERS = (
     "go ahead and", "now", "robot", "pfea", "hey", "just", "for me", "if you can",
     "if you could", "actually", "let's", "let us", "try to", "quickly", "carefully", "gently",
     "neatly", "nicely", "real quick", "yeah", "yes", "you know", "like", "basically", "then",
-    "exactly", "also", "again", "first", "next", "finally", "after that", "afterwards",
+    "exactly", "very", "also", "again", "first", "next", "finally", "after that",
+    "afterwards",
     "sequentially", "in sequence", "in turn", "one after another", "one after the other",
     "and then", "one by one", "one at a time", "for now", "too", "as well", "away",
     "do me a favour and", "do me a favor and", "be a dear and", "there", "it",
+    "would you be so kind as to", "be so kind as to", "if you don't mind", "if you do not mind",
+    "possibly", "i'd appreciate it if you could", "i would appreciate it if you could",
+    "i'd appreciate it if you would", "mate", "buddy", "pal", "my friend", "if possible",
+    "when you can", "when you get a chance", "at some point", "right now", "straight away",
+    "at once", "for me thanks", "cheers mate", "thank you very much", "many thanks",
 )  # fmt: skip
 """Words that carry no content in a command. 'then', 'first', 'too', 'it', 'there' are also
 read by the parser where they matter (sequence, 'X too', pronouns); left over, they are filler."""
 
 DETERMINERS = ("the", "a", "an", "this", "that", "these", "those", "my", "your", "our")
-CONJUNCTIONS = ("and", "or", "plus", "along with", "together with", "as well as", "&")
+CONJUNCTIONS = ("and", "or", "nor", "plus", "along with", "together with", "as well as", "&")
 AUX = (
     "is", "are", "be", "been", "being", "was", "were", "should", "should be", "must", "need",
     "needs", "need to", "needs to", "has to", "have to", "want", "wants", "to", "will", "would",
@@ -50,6 +56,7 @@ VERBS: dict[str, tuple[str, ...]] = {
     "place": (
         "put", "place", "move", "drop", "pack", "pack away", "store", "stow", "set", "lay",
         "transfer", "load", "get", "bring", "throw", "toss", "chuck", "pop", "stick", "dump",
+        "match", "match up", "pair up",
         "tidy", "tidy up", "tidy away", "put away", "clean up", "clear", "clear up", "organize",
         "sort", "sort out", "leave", "keep", "deposit", "shift", "slide", "carry", "take", "goes",
         "go", "belongs", "belong", "arrange", "position", "relocate", "park", "hand", "give",
@@ -57,7 +64,7 @@ VERBS: dict[str, tuple[str, ...]] = {
     ),
     "pick": ("pick up", "pick", "grab", "lift", "grasp", "hold", "take", "pick out"),
     "stack": (
-        "stack", "stack up", "build", "make", "pile up", "form", "create", "assemble",
+        "stack", "stack up", "build", "make", "pile up", "pile", "form", "create", "assemble",
     ),
     "split": ("divide", "split", "share", "share out", "distribute", "spread", "split up"),
     "line": ("line up", "line", "lay out", "order", "sort", "arrange", "put in a row", "row up"),
@@ -121,13 +128,14 @@ NUMBER_WORDS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, 
 ORDINALS = {"first": 1, "second": 2, "third": 3, "fourth": 4, "last": -1}
 
 GENERIC = (
-    "thing", "things", "object", "objects", "item", "items", "stuff", "everything",
+    "thing", "things", "object", "objects", "item", "items", "stuff", "everything", "whatever",
     "anything", "one", "ones", "piece", "pieces", "all of it", "it all", "all of them",
     "them all", "the lot", "whole lot", "everything else", "all the rest",
 )  # fmt: skip
 """Nouns that name any movable object ('the red one', 'everything', 'two things')."""
 
 REST = ("rest", "the rest", "remaining", "remainder", "others", "the others", "other ones",
+        "anything else", "all else",
         "everything else", "all the rest", "the remaining ones", "leftovers", "other")  # fmt: skip
 
 EXCEPT = (
@@ -137,7 +145,8 @@ EXCEPT = (
 )  # fmt: skip
 
 NEGATIONS = ("don't", "do not", "dont", "never", "no", "not", "doesn't", "does not", "nothing",
-             "aren't", "isn't", "are not", "is not", "without", "none", "won't")  # fmt: skip
+             "aren't", "isn't", "are not", "is not", "without", "none", "won't",
+             "neither")  # fmt: skip
 
 COLOR_WORDS = {"grey": "gray", "violet": "purple", "beige": "tan", "gold": "yellow",
                "golden": "yellow", "silver": "gray", "crimson": "red", "navy": "blue",
@@ -160,6 +169,8 @@ SUPERLATIVES: dict[str, tuple[str, str]] = {
 """Adjectives that pick one object by a measured quantity: (quantity, max|min)."""
 
 NEAREST = ("closest to", "nearest to", "nearest", "closest", "nearer to", "closer to")
+FARTHEST = ("furthest from", "farthest from", "furthest away from", "farthest away from",
+            "furthest to", "farthest to")  # fmt: skip
 """'the fruit nearest the soap': picks by distance to a reference."""
 
 SIZE_ADJ = {"big": ("size", "max"), "large": ("size", "max"), "small": ("size", "min"),
@@ -206,7 +217,14 @@ SYMMETRY = {"symmetric": True, "symmetrical": True, "geometrically symmetric": T
             "nonsymmetric": False, "unsymmetric": False, "unsymmetrical": False}  # fmt: skip
 
 STACK_NOUNS = ("tower", "stack", "pile", "column", "heap", "pyramid")
-KEEP_VERBS = ("leave", "keep", "touch", "move", "disturb", "mess with")
+STAY_WORDS = ("stay", "stays", "stay put", "stays put", "remain", "remains", "stay there",
+              "stays there", "stay here", "stays here", "staying", "remaining where")  # fmt: skip
+"""'the pear stays put', 'the cup and the banana should stay where they are'."""
+HANDS_OFF = ("hands off", "keep your hands off", "keep away from", "stay away from",
+             "keep off", "steer clear of", "avoid")  # fmt: skip
+"""'keep your hands off the pear': leave it alone."""
+KEEP_VERBS = ("leave", "keep", "touch", "move", "disturb", "mess with", "touching", "moving",
+              "disturbing", "bumping", "bump", "knocking", "knock")  # fmt: skip
 MATCH_WORDS = ("same", "match", "matching", "matches", "matched", "own", "corresponding",
                "its own", "their own", "its", "their", "same as")  # fmt: skip
 MISMATCH_WORDS = ("different", "non matching", "nonmatching", "mismatched", "another",
@@ -221,7 +239,8 @@ SEQUENCE = ("then", "and then", "after that", "afterwards", "next", "finally", "
 CORRECTION = ("no wait", "wait", "sorry", "i mean", "i meant", "no sorry", "no no", "oops",
               "scratch that", "make that", "or rather", "rather", "no i mean", "no",
               "actually", "not that", "i said")  # fmt: skip
-GLUE = ("use", "used", "using", "come", "comes", "made", "has", "have", "having", "got",
+GLUE = ("use", "used", "using", "come", "comes", "made", "has", "have", "having", "got", "find",
+        "you'd", "you would", "would", "might", "normally", "usually",
         "is", "are", "people", "someone", "something", "anything", "one", "things",
         "ones", "in it", "on it", "in them", "on them", "the alphabet", "in the alphabet",
         "alphabet", "letter", "earlier", "later", "than", "like", "look", "looks", "for",
@@ -339,8 +358,7 @@ CATEGORY_NOUNS: dict[str, tuple[str, ...]] = {
     "bowl": ("bowl", "bowls"),
     "fruit": ("fruit", "fruits", "piece of fruit", "pieces of fruit", "fruity things"),
     "plate": ("plate", "plates", "dish", "dishes"),
-    "snack": ("snack", "snacks", "treat", "treats", "sweets", "sweet", "junk food", "candy",
-              "candies"),
+    "snack": ("snack", "snacks", "treat", "treats", "junk food"),
     "daily": ("daily-use item", "daily-use items", "daily use item", "daily use items",
               "daily item", "daily items", "everyday item", "everyday items", "everyday object",
               "everyday objects", "toiletry", "toiletries", "household item", "household items",
@@ -371,11 +389,31 @@ def lexicon() -> dict[str, Entry]:
     add(NEGATIONS, "NEG")
     add(EXCEPT, "EXCEPT")
     add(UNSUPPORTED_VERBS, "UNSUP")
+    for verb in UNSUPPORTED_VERBS:  # 'the thing for turning screws', 'what hits nails'
+        first, _, rest = verb.partition(" ")
+        third = first + ("es" if first.endswith(("sh", "ch", "ss", "x", "o")) else "s")
+        add((*_verb_forms(verb), third + (f" {rest}" if rest else "")), "UNSUP", verb)
     add(QUESTION_WORDS, "QUESTION")
     for word, sym in SYMMETRY.items():
         lex[word] = Entry("SYM", sym)
     add(STACK_NOUNS, "STACKNOUN")
+    add(
+        (
+            "touch",
+            "touching",
+            "disturb",
+            "disturbing",
+            "bump",
+            "bumping",
+            "knock",
+            "knocking",
+            "mess with",
+        ),
+        "KEEPV",
+    )
     add(KEEP_WORDS, "KEEPW")
+    add(STAY_WORDS, "KEEPV", "stay")
+    add(HANDS_OFF, "KEEPV", "off")
     add(CHOICE_WORDS, "CHOICE")
     add(SEQUENCE, "SEQ")
     add(MATCH_WORDS, "MATCH")
@@ -387,7 +425,6 @@ def lexicon() -> dict[str, Entry]:
         (
             "nothing else",
             "nothing more",
-            "anything else",
             "no more",
             "and that's it",
             "that's all",
@@ -443,6 +480,7 @@ def lexicon() -> dict[str, Entry]:
     for word, rel in RELATIONS.items():
         lex[word] = Entry("REL", rel)
     add(NEAREST, "NEAREST")
+    add(FARTHEST, "FARTHEST")
     for word, sup in SUPERLATIVES.items():
         lex[word] = Entry("SUP", sup)
     for word, q in QUANTIFIERS.items():

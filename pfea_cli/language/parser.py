@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from pfea_cli.language import actions
 from pfea_cli.language.clauses import Piece, pieces, sentences
+from pfea_cli.language.context import Context
 from pfea_cli.language.frames import Action, Command, Keep, Place, Ref, Unclear
 from pfea_cli.language.lexicon import CORRECTION
 from pfea_cli.language.tokens import Token, tokenize
@@ -24,10 +25,10 @@ def parse(text: str) -> Command:
     toks = tokenize(text)
     if not any(not t.function for t in toks):
         raise Unclear("I didn't catch an instruction; say for example 'put the apple on the plate'")
-    ctx = actions.Context()
+    ctx = Context()
     out: list[Action] = []
     _discourse_openers(toks)
-    for sentence in sentences(toks):
+    for sentence in _corrections_joined(sentences(toks)):
         for clause in merge(pieces(sentence)):
             out += actions.parse_clause(clause, ctx)
     out = _finish(out, ctx)
@@ -46,6 +47,19 @@ def _discourse_openers(toks: list[Token]) -> None:
         if first and t.text in _OPENERS and toks[k + 1].is_("PUNCT", ","):
             t.used = True
             toks[k + 1].used = True
+
+
+def _corrections_joined(said: list[list[Token]]) -> list[list[Token]]:
+    """'Put the apple on the plate. Sorry, the pear.': a sentence that opens with a correction
+    corrects the one before it."""
+    out: list[list[Token]] = []
+    for sentence in said:
+        first = next((t for t in sentence if t.kind != "PUNCT"), None)
+        if out and first is not None and (first.kind == "CORR" or first.text in _CORRECTIONS):
+            out[-1] = out[-1] + [Token(",", "PUNCT", ",", -1, used=True)] + sentence
+        else:
+            out.append(sentence)
+    return out
 
 
 def merge(ps: list[Piece]) -> list[list[Token]]:
@@ -89,7 +103,10 @@ def _joins(p: Piece, prev: Piece, prev_tokens: list[Token]) -> bool:
     opener = next((t for t in p.tokens if t.kind != "PUNCT"), None)
     if opener is not None and (opener.kind == "CORR" or opener.text in _CORRECTIONS):
         return True  # ', sorry, I meant the sponge': corrects the clause before
-    if p.verb is not None:
+    stay = any(t.kind == "KEEPV" and t.value == "stay" for t in p.tokens)
+    if stay and p.sep == "and" and prev.bare and not prev.any_verb:
+        return True  # 'the cup | and the banana stay where they are': one subject
+    if p.verb is not None or any(t.kind == "KEEPV" for t in p.tokens):
         return False
     if p.any_verb:  # 'the sponge and the soap put away in the box': the subject goes on
         return prev.bare and prev.verb is None
@@ -99,9 +116,12 @@ def _joins(p: Piece, prev: Piece, prev_tokens: list[Token]) -> bool:
         return True
     if head.kind == "QUANT" and head.value == "each" and len(p.content()) <= 2:
         return True  # ', two each'
+    each = any(t.is_("QUANT", "each") for t in p.tokens)
+    if each and not p.has_dest and prev.has_dest and len(p.content()) <= 4:
+        return True  # ', two on each'
     prev_is_stack = actions.is_stack_clause(prev_tokens)
     if p.has_dest:  # 'put the apple | and the pear on the plate': the list goes on
-        return not prev.has_dest and not prev_is_stack
+        return not prev.has_dest
     if actions.is_between_open(prev_tokens) or prev_is_stack:
         return True
     if p.sep == "then" or actions.says_too(p.tokens):
@@ -117,7 +137,7 @@ def _in_exception(toks: list[Token]) -> bool:
     return last is not None and not any(t.kind in ("REL", "VERB") for t in toks[last + 1 :])
 
 
-def _finish(out: list[Action], ctx: actions.Context) -> list[Action]:
+def _finish(out: list[Action], ctx: Context) -> list[Action]:
     """Mentions ('the clip and the eraser, put them in the box') that no pronoun took are an
     error; everything else is already an action."""
     for m in ctx.mentions:

@@ -10,7 +10,7 @@ from pfea_cli.language.orders import read_direction, read_order
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
 
-_STACK_TEXT = frozenset({"stack", "stack up", "pile up", "tower"})
+_STACK_TEXT = frozenset({"stack", "stack up", "pile up", "pile", "tower", "stacking", "piling"})
 _LINE_TEXT = frozenset({"line up", "line", "lay out", "put in a row", "row up"})
 _ENDS = frozenset({"bottom", "top", "base"})
 
@@ -31,7 +31,23 @@ def _stack_noun(toks: list[Token], k: int) -> bool:
     )
 
 
+def _into_stack(toks: list[Token]) -> int | None:
+    """Where 'into one pile', 'in a stack', 'into a tower' starts: the arrangement said as a
+    place, not an object to put things in."""
+    for k, t in enumerate(toks[:-2]):
+        nxt, noun = toks[k + 1], toks[k + 2]
+        article = nxt.kind == "DET" or nxt.text in ("one", "a single", "single")
+        if t.kind == "REL" and t.value in ("in", "on") and article and noun.text in _PILES:
+            return k
+    return None
+
+
+_PILES = frozenset({"stack", "pile", "tower", "heap", "column"})
+
+
 def is_stack_verb(verb: Token, toks: list[Token]) -> bool:
+    if _into_stack(toks) is not None:
+        return True  # 'put the letters in a stack', 'stack the blocks into one pile'
     if "stack" not in verb.value:
         return False
     return verb.text in _STACK_TEXT or any(_stack_noun(toks, k) for k in range(len(toks)))
@@ -54,6 +70,10 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
     _use([t for t in toks if t.kind == "TOGETHER" or t.kind == "STACKNOUN"])
     _use([t for t in toks if t.text in ("up", "so", "so that", "each other", "on top")])
     body = toks[toks.index(verb) + 1 :] if verb is not None else toks
+    at = _into_stack(body)
+    if at is not None:
+        _use(body[at : at + 3])
+        body = body[:at] + body[at + 3 :]
     body = _drop_material(body)
     ends, body = _ends(body)
     seq = _sequence(body, ends)
@@ -67,6 +87,8 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
     if di is not None:
         body[di].used = True
         base = parse_ref(base_toks, pronouns=False)
+        if base is not None and base.rest and not base.categories:
+            base = None  # 'stack every block on top of the others': on each other
     if objects is None and not seq:
         objects = Ref(words="blocks", categories=("block", "letter"), plural=True)
     if objects is not None and not objects.plural and base is not None and not seq:
@@ -99,7 +121,9 @@ def _ends(body: list[Token]) -> tuple[dict[str, Ref], list[Token]]:
         if t.text not in _ENDS or t.used:
             continue
         j = k - 1
-        while j >= 0 and (body[j].kind in ("REL", "DET", "AUX") or body[j].text in ("is",)):
+        while j >= 0 and (
+            body[j].kind in ("REL", "DET", "AUX", "FILLER") or body[j].text in ("is",)
+        ):
             j -= 1
         start = _shortest_description(body, j)
         if start is None:
@@ -201,6 +225,8 @@ def read_match(dest: list[Token], ref: Ref) -> Ref:
     """'the bowl of the same colour', 'a bowl that doesn't match its colour', 'bowls so that
     none of them ends up in its own colour': pair objects with containers by colour."""
     kinds = {t.kind for t in dest} | {"MATCH" for t in dest if "same" in t.text.split()}
+    if kinds & {"MISMATCH"} and any("match" in t.text for t in dest):
+        kinds.add("COLORWORD")  # 'bowls that don't match'
     texts = [t.text for t in dest]
     by_colour = any(a in ("by", "according to") and b in ("color", "colors")
                     for a, b in zip(texts, texts[1:]))  # fmt: skip

@@ -88,11 +88,18 @@ def _single_words() -> dict[str, str]:
 
 def _typo(word: str) -> str | None:
     """The one known word within one edit (a swap counts as one) of an unknown word."""
-    if len(word) < 5 or not word.isalpha():
+    if len(word) < 4 or not word.isalpha():
         return None
+    if len(word) == 4:  # 'aple', 'gren': only a dropped letter, so short words stay strict
+        hits = {w for w in _single_words() if len(w) == 5 and _drops_one(w, word)}
+        return hits.pop() if len(hits) == 1 else None
     hits = {w for w in _single_words() if abs(len(w) - len(word)) <= 1}
     hits = {w for w in hits if OSA.distance(word, w, score_cutoff=1) <= 1}
     return hits.pop() if len(hits) == 1 else None
+
+
+def _drops_one(known: str, written: str) -> bool:
+    return any(known[:k] + known[k + 1 :] == written for k in range(len(known)))
 
 
 def _capital_letters(text: str) -> set[int]:
@@ -148,6 +155,7 @@ def _unknown(word: str, index: int) -> Token:
     return Token(word, "WORD", word, index)
 
 
+_ARRANGEMENT_NOUNS = frozenset({"stack", "pile", "tower", "row", "line", "heap", "column"})
 _LETTER_NEIGHBOURS = frozenset({"REL", "PUNCT", "CONJ", "EXCEPT", "VERB", "QUESTION"})
 
 
@@ -160,6 +168,8 @@ def _letters(tokens: list[Token]) -> None:
         after = tokens[k + 1] if k + 1 < len(tokens) else None
         after_the = before is not None and before.is_("DET", "the")
         ends = after is None or after.kind in _LETTER_NEIGHBOURS or after.text in ("on top",)
+        if after is not None and after.text in _ARRANGEMENT_NOUNS:
+            continue  # 'in a stack', 'into a row': a verb that is also the noun after 'a'
         if after_the or (ends and before is not None and before.kind != "VERB"):
             tokens[k] = Token("a", "LETTER", "A", k)
 

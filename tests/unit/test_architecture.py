@@ -11,7 +11,7 @@ PACKAGE = Path(__file__).resolve().parents[2] / "pfea_cli"
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("messages",),
     ("knowledge",),
-    ("config", "config_toml", "resources"),
+    ("config", "config_check", "config_sim", "config_voice", "config_toml", "resources"),
     ("language",),
     ("audio",),
     ("speech",),
@@ -24,6 +24,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("emulator",),
     ("bench",),
     ("daemon",),
+    ("doctor",),
     ("cli",),
 )
 """Bottom first. A module may import its own room and any room on a lower floor."""
