@@ -323,7 +323,7 @@ class OpenAIChat:
             raise _Retry(f"cannot connect: {error}")
         if isinstance(error, openai.APIStatusError):
             raise error
-        if isinstance(error, (openai.OpenAIError, ValueError)):
+        if isinstance(error, (openai.OpenAIError, ValueError, RecursionError)):  # deep JSON
             raise LlmError(
                 f"unusable reply from {s.base_url} ({type(error).__name__}: "
                 f"{str(error)[:200]}); check that [llm] base_url is an OpenAI-compatible "

@@ -59,6 +59,8 @@ def extract_json(text: str) -> dict[str, Any]:
                 continue
             except RecursionError:
                 raise Malformed("the JSON is nested too deeply") from None
+            except ValueError:  # an int of thousands of digits
+                raise Malformed("a number in the JSON is too long") from None
             if isinstance(value, dict):
                 return value
     raise Malformed(error)

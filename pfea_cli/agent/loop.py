@@ -372,7 +372,7 @@ class AgentLoop:
                     return None
                 replies = getattr(exc, "replies", ())
                 attempt.refused.append(Refusal(i + 1, replies[-1] if replies else "", str(exc)))
-                said = f"Step {i + 1} of {n}: I could not turn it into code ({clip(exc)})."
+                said = f"Step {i + 1} of {n}: I could not turn it into code ({clip(exc, 400)})."
                 self.report(Said(said, "failed"))
                 return None
             try:

@@ -162,8 +162,8 @@ class OpenAIBrain:
         if kept is not None:
             return kept
         raise BrainError(
-            f"the {role}'s reply was unusable twice ({clip(reason)}); try another [llm] model, "
-            f'or [agent] brain = "rules"',
+            f"the {role}'s reply was unusable twice ({clip(reason, 300)}); "
+            f'try another [llm] model, or [agent] brain = "rules"',
             replies=tuple(m.text for m in messages if m.role == "assistant"),
         )
 

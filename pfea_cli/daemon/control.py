@@ -112,11 +112,16 @@ def request(path: str | Path, message: dict[str, Any], timeout_s: float = 5.0) -
     if not line:
         raise ControlError(f"the pfea daemon at {p} closed the connection without answering")
     try:
-        reply = json.loads(line)
-    except json.JSONDecodeError:
-        raise ControlError(f"the pfea daemon at {p} sent garbage: {line[:80]!r}") from None
+        reply = json.loads(line.decode("utf-8"))
+    except (ValueError, RecursionError):  # not UTF-8, not JSON, too deep, a huge int
+        reply = None
+    if not isinstance(reply, dict):
+        raise ControlError(
+            f"the pfea daemon at {p} sent garbage: {line[:80]!r}; is it this version of pfea?"
+        )
     if not reply.get("ok", False):
-        raise ControlError(str(reply.get("error", "the daemon refused the request")))
+        error = " ".join(str(reply.get("error", "the daemon refused the request")).split())
+        raise ControlError(error[:300])
     return reply
 
 

@@ -74,7 +74,7 @@ def test_serve_handles_transcripts_and_comes_back_after_a_restart(tmp_path) -> N
         server.start()
         assert describe(port).handle[0].name == "pfea"
         kind, text, _ = handle(port, "Put the apple on the red plate.")
-        assert kind == "handled" and "Placed the apple on the red plate" in text, text
+        assert kind == "handled" and "the apple is on the red plate" in text.lower(), text
         kind, text, _ = handle(port, "sing a song")
         assert kind == "not-handled" and text.startswith("I can't sing a song"), text
         proc = server.proc
@@ -90,7 +90,7 @@ def test_serve_handles_transcripts_and_comes_back_after_a_restart(tmp_path) -> N
 
         server.start()  # the same port again, a fresh scene: the apple is back on the table
         kind, text, _ = handle(port, "Put the apple on the red plate.")
-        assert kind == "handled" and "Placed the apple" in text, text
+        assert kind == "handled" and "the apple is on the red plate" in text.lower(), text
         assert handle(port, "stop")[:2] == ("handled", "Stopping.")
 
 

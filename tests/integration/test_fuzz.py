@@ -7,8 +7,7 @@ type with a one-line message; a traceback (any other exception) or a hang fails 
 test lists every failing case (kind of input, exception and message) so the fix can be checked
 case by case.
 
-Tests marked xfail(strict=True) fail today in code another area owns; the reason names the owner
-and the issue item. They turn red (XPASS) once fixed: then drop the mark.
+A target that fails gets fixed, not marked: no case here is expected to fail.
 """
 
 from __future__ import annotations
@@ -28,7 +27,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pytest
 
 SEED = 15
 CASE_S = 10.0
@@ -180,7 +178,7 @@ class Scripted:
     def __init__(self, text: str) -> None:
         self.text = text
 
-    def complete(self, messages: Any, *, json_mode: bool = False) -> str:
+    def complete(self, messages: Any, **kwargs: Any) -> str:  # json_mode, schema, role
         return self.text
 
 
@@ -216,12 +214,6 @@ def _brain_target() -> Callable[[str], Any]:
     return run
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 15 items 4 and 9 (LLM helper: agent/openai_brain.py extract_json / parse_plan): "
-    "deeply nested or 5,000-digit replies raise RecursionError / ValueError instead of "
-    "BrainError; a 1 MB skill name is echoed whole in the error",
-)
 def test_fuzz_the_llm_reply_parser():
     from pfea_cli.agent.brain import BrainError
 
@@ -266,11 +258,6 @@ def http_bodies(rng: random.Random, n: int) -> list[tuple[str, bytes]]:
     return out
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 15 item 4 (LLM helper: agent/llm.py _text): message null / choices 'abc' / "
-    "content not a string raise AttributeError / TypeError instead of LlmError",
-)
 def test_fuzz_llm_http_replies(server):
     from pfea_cli.agent.llm import ChatMessage, LlmError, OpenAIChat
     from pfea_cli.config import LlmSettings
@@ -435,11 +422,6 @@ def wav_files(rng: random.Random, n: int) -> list[tuple[str, bytes]]:
     return out
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 15 item 6 (voice helper: audio/capture.py read_wav / resample): odd-byte and "
-    "mid-frame cuts, rate 0 and channels 0 raise ValueError / ZeroDivisionError, not AudioError",
-)
 def test_fuzz_the_wav_reader(tmp_path):
     from pfea_cli.audio.capture import AudioError, WavSource
 
@@ -648,12 +630,6 @@ def garbage_daemon_replies(rng: random.Random, n: int) -> list[tuple[str, bytes]
     return out
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 15 items 13-15 (voice helper: daemon/control.py request): a reply that is not "
-    "a JSON object, too deep, or not UTF-8 raises AttributeError / RecursionError / "
-    "UnicodeDecodeError instead of ControlError (`pfea status` / `pfea send` tracebacks)",
-)
 def test_fuzz_the_control_client_against_a_garbage_daemon(tmp_path):
     from pfea_cli.daemon.control import ControlError, request
 

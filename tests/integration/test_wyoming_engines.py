@@ -44,7 +44,9 @@ def test_transcriber_says_what_the_server_runs_and_transcribes(wyoming_asr) -> N
 def test_audio_at_another_rate_is_sent_at_16_khz(wyoming_asr) -> None:
     samples = resample(speech_16k("Stack the blocks."), 16000, 44100)
     got = asr(wyoming_asr.uri).transcribe(Utterance(samples, 44100, 0.0, len(samples) / 44100))
-    assert stems("stack blocks") <= stems(got.text), got.text
+    # resampled right, it is speech (Whisper tiny may hear "step" for "stack"); sent at the wrong
+    # rate it would be noise
+    assert stems("blocks") <= stems(got.text), got.text
 
 
 def test_voice_speaks_at_the_servers_rate_and_is_intelligible(wyoming_tts, tmp_path) -> None:
@@ -107,7 +109,9 @@ def test_the_daemon_says_so_when_the_server_goes_away_and_recovers(tmp_path) -> 
         server.start()
         daemon = build_daemon(cfg, handler, wiring)
         transcriber = daemon.transcriber
-        assert daemon.run().errors == 0 and len(handler.commands) == 1
+        status = daemon.run()  # transcribed again (whether the command runs or, heard unsure
+        # - "Hook the apple..." on a loaded machine - is asked back, is the gate's business)
+        assert status.errors == 0 and "apple" in stems(status.heard), status.heard
         server.stop()
         server.start()  # a restart between utterances: the next one opens a new connection
         got = transcriber.transcribe(utterance(speech_16k("Stop.")))

@@ -70,7 +70,8 @@ def test_a_transcript_moves_the_arm_and_is_handled(served, session) -> None:
     kind, text, data = handle(served.port, "Put the apple on the red plate.")
     assert kind == "handled", text
     assert on(session, "apple", "red_plate")
-    assert "Placed the apple on the red plate" in text and text.startswith("Plan: 1)")
+    # what Home Assistant speaks: the outcome (the steps are said only on a long task)
+    assert text.startswith("Done: the apple is on the red plate"), text
     assert data["context"] == {"conversation_id": "test"}  # Home Assistant's context comes back
     assert "continue_conversation" not in data
     assert served.commands.results == [("Put the apple on the red plate.", True)]

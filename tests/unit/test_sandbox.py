@@ -31,6 +31,9 @@ class RecordingSkills:
     def put_near(self, obj, reference, side=""):
         return self._record("put_near", obj, reference, side)
 
+    def put_between(self, obj, first, second):
+        return self._record("put_between", obj, first, second)
+
     def pick(self, obj):
         return self._record("pick", obj)
 
