@@ -39,6 +39,9 @@ class Draft:
     picked: list[tuple[Pick, list[ObjectView]]] = field(default_factory=list)
 
     def add(self, step: Step, check: dict[str, Any] | None) -> None:
+        same = [s for s in self.steps if s.args[:1] == step.args[:1]]
+        if step.args and same and (same[-1].skill, same[-1].args) == (step.skill, step.args):
+            return  # 'get rid of the gum, put it in the box': the same move said twice
         self.steps.append(step)
         self.checks.append(check)
 

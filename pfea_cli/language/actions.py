@@ -16,6 +16,7 @@ from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
 
 _TIDY = frozenset({"tidy", "tidy up", "tidy away", "put away", "clean up", "clear", "clear up",
+                   "get rid of", "throw away", "throw out", "clear away", "put aside",
                    "organize", "sort", "sort out", "pack", "pack away", "store", "stow",
                    "collect", "gather"})  # fmt: skip
 _SUBJECT_VERBS = frozenset({"goes", "go", "belongs", "belong"})

@@ -61,6 +61,7 @@ VERBS: dict[str, tuple[str, ...]] = {
         "sort", "sort out", "leave", "keep", "deposit", "shift", "slide", "carry", "take", "goes",
         "go", "belongs", "belong", "arrange", "position", "relocate", "park", "hand", "give",
         "fetch", "collect", "gather", "pile", "put back", "stash", "stick", "plonk", "slip",
+        "get rid of", "throw away", "throw out", "clear away", "put aside",
     ),
     "pick": ("pick up", "pick", "grab", "lift", "grasp", "hold", "take", "pick out"),
     "stack": (
@@ -213,6 +214,9 @@ KEEP_WORDS = (
 """What may follow 'leave X' / 'keep X' when X is to stay where it is."""
 
 SYMMETRY = {"symmetric": True, "symmetrical": True, "geometrically symmetric": True,
+            "mirror symmetric": True, "look the same in a mirror": True,
+            "looks the same in a mirror": True, "look the same in the mirror": True,
+            "looks the same in the mirror": True, "mirror image of themselves": True,
             "asymmetric": False, "asymmetrical": False, "non symmetric": False,
             "nonsymmetric": False, "unsymmetric": False, "unsymmetrical": False}  # fmt: skip
 

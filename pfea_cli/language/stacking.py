@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pfea_cli.language.clauses import dest_index
 from pfea_cli.language.frames import LineUp, Place, Ref, Stack, Unclear
+from pfea_cli.language.lexicon import TABLE_WORDS
 from pfea_cli.language.orders import read_direction, read_order
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
@@ -210,7 +211,12 @@ def parse_line(toks: list[Token], verb: Token, previous: Ref | None) -> LineUp:
     if di is not None:
         body[di].used = True
         relation = body[di].value
-        reference = parse_ref(body[di + 1 :], pronouns=False)
+        where = [t for t in body[di + 1 :] if t.kind not in ("DET", "FILLER")]
+        if where and all(t.text in TABLE_WORDS for t in where):
+            _use(body[di + 1 :])  # 'line up the tools on the desk': the row is on the table
+            relation = ""
+        else:
+            reference = parse_ref(body[di + 1 :], pronouns=False)
         body = body[:di]
     objects = parse_ref(body)
     if objects is not None and objects.pronoun:

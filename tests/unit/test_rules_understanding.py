@@ -187,3 +187,35 @@ def test_on_it_after_a_block_on_a_block_is_the_top_of_the_pile() -> None:
 def test_the_red_one_that_could_be_a_bowl_or_a_block_is_asked() -> None:
     plan = RulesBrain().plan("put the blue block on top of the red one", BLOCK_BOWLS)
     assert not plan.steps and set(plan.choices) == {"red bowl", "red block"}
+
+
+@pytest.mark.parametrize(
+    "text, obs, expected",
+    [
+        ("get rid of the chewing gum", SNACKS, [("chewing gum", "box")]),
+        ("throw away the cookie and the chips", SNACKS,
+         [("cookie", "box"), ("bag of chips", "box")]),
+        # said twice (the tidy verb, then where): done once
+        ("get rid of the chewing gum, put it in the box", SNACKS, [("chewing gum", "box")]),
+    ],
+)  # fmt: skip
+def test_getting_rid_of_a_thing_puts_it_away(text, obs, expected) -> None:
+    assert sorted(moves(text, obs)) == sorted(expected)
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["put the letters that look the same in a mirror in the box",
+     "put the mirror-symmetric letters in the box", "put the symmetrical letters in the box"],
+)  # fmt: skip
+def test_mirror_symmetry_is_symmetry(text) -> None:
+    assert sorted(moves(text, LETTERS)) == [("letter A block", "box"), ("letter H block", "box")]
+
+
+@pytest.mark.parametrize("where", ["on the desk", "on the table", ""])
+def test_a_row_on_the_desk_is_a_row_on_the_table(where) -> None:
+    tools = scene("hammer", "box", "screwdriver", "wrench", "pliers")
+    plan = RulesBrain().plan(f"line up the tools {where}", tools)
+    assert plan.steps, plan.message
+    assert {s.skill for s in plan.steps} == {"put_near"}
+    assert all(s.args[0] in ("hammer", "screwdriver", "wrench", "pliers") for s in plan.steps)
