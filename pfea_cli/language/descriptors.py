@@ -90,6 +90,8 @@ def _category(t: Token, acc: Acc, negate: bool) -> None:
 def _generic(t: Token, acc: Acc, negate: bool) -> None:
     acc.generic = True
     acc.plural = acc.plural or t.text in _PLURAL_GENERIC
+    if t.text in ("everything else", "all the rest"):  # 'the cookie and everything else edible'
+        acc.rest = True
 
 
 def _rest(t: Token, acc: Acc, negate: bool) -> None:

@@ -69,7 +69,49 @@ def normalise(text: str) -> list[str]:
         w = DIGITS.get(w, w)
         w = PUNCT.get(w, w)
         words += w.split()
-    return words
+    return _elided_counts(words)
+
+
+_COUNTED_NOUNS = frozenset({"corners", "sides", "edges", "points", "corner", "side", "edge"})
+_COUNT_WORDS = frozenset({"one", "two", "three", "four", "five", "six", "seven", "eight"})
+
+
+def _elided_counts(words: list[str]) -> list[str]:
+    """'the shape with three corners on the one with four': four corners (the noun said once)."""
+    noun, out = "", []
+    for k, w in enumerate(words):
+        out.append(w)
+        prev = words[k - 1] if k else ""
+        nxt = words[k + 1] if k + 1 < len(words) else ""
+        if w in _COUNT_WORDS and prev in ("with", "has", "have", "having"):
+            if nxt in _COUNTED_NOUNS:
+                noun = nxt if nxt.endswith("s") else nxt + "s"
+            elif noun and nxt not in ("of",) and not nxt.isalpha() or (noun and nxt in _ENDERS):
+                out.append(noun if w != "one" else noun[:-1])
+    return out
+
+
+_ENDERS = frozenset(
+    {
+        "",
+        "on",
+        "in",
+        "into",
+        "onto",
+        "and",
+        "then",
+        "next",
+        "to",
+        "at",
+        "is",
+        "please",
+        "beside",
+        "under",
+        "below",
+        "above",
+        "behind",
+    }
+)
 
 
 _TYPO_KINDS = frozenset({"NAME", "CAT", "TAG", "VERB", "REL", "COLOR", "SUP", "ORDER"})

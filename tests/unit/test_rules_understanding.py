@@ -219,3 +219,22 @@ def test_a_row_on_the_desk_is_a_row_on_the_table(where) -> None:
     assert plan.steps, plan.message
     assert {s.skill for s in plan.steps} == {"put_near"}
     assert all(s.args[0] in ("hammer", "screwdriver", "wrench", "pliers") for s in plan.steps)
+
+
+def test_a_count_said_once_carries_to_the_next_one() -> None:
+    text = "put the shape with three corners on top of the one with four"
+    plan = RulesBrain().plan(text, CORNERS)
+    assert [(s.skill, *s.args) for s in plan.steps] == [
+        ("stack_on", "triangle block", "square block")
+    ]
+
+
+def test_a_count_of_nothing_is_asked_not_guessed() -> None:
+    plan = RulesBrain().plan("put the triangle on the one with four", CORNERS)
+    assert not plan.steps and "with four' what?" in plan.message
+
+
+def test_everything_else_with_a_tag_is_the_rest_of_them() -> None:
+    things = scene("chips", "chocolate_bar", "cookie", "chewing_gum", "toothbrush", "box")
+    got = moves("put the cookie and everything else edible in the box", things)
+    assert sorted(got) == [("bag of chips", "box"), ("chocolate bar", "box"), ("cookie", "box")]
