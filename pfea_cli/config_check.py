@@ -119,6 +119,8 @@ RANGES: dict[str, str] = {
     "daemon.ask_timeout_s": "> 0",
     "bench.trials": ">= 1",
     "bench.workers": ">= 0",
+    "bench.max_concurrent_llm": ">= 1",
+    "bench.episode_timeout_s": "> 0",
 }
 """'section.key' -> the conditions its value must meet, comma-separated, all of them."""
 

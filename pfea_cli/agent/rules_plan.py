@@ -159,6 +159,10 @@ def _destinations(p: Place, objs: list[ObjectView], scene: Scene, draft: Draft) 
                     for d in resolve_dest(r.with_(rest=False, plural=True), relation, scene)
                     if d.name not in draft.dests
                 ]
+                if len(found) > 1 and not (r.categories or r.names or r.colors):
+                    # 'on one plate ... and the lemon on the other': of the kind used before
+                    used = {o.category for o in scene.obs.objects if o.name in draft.dests}
+                    found = [d for d in found if d.category in used] or found
                 if len(found) != 1:
                     raise Refusal(f"which one do you mean by '{r.words}'?")
             else:

@@ -149,7 +149,7 @@ def bench(
     if interrupted:
         console.print(
             f"interrupted: {len(records)} of {len(plan.jobs)} episodes done; "
-            f"`pfea bench --resume {out_dir}` runs the rest",
+            f"`pfea bench --resume {cli_common.plain(out_dir)}` runs the rest",
             highlight=False,
             soft_wrap=True,  # the command stays one line, to copy
         )

@@ -79,7 +79,9 @@ RELATIONS: dict[str, str] = {
     "on": "on", "onto": "on", "on to": "on", "on top of": "on", "upon": "on", "atop": "on",
     "over to": "in", "to": "in", "at": "in",
     "next to": "near", "beside": "near", "besides": "near", "by": "near", "near": "near",
-    "near to": "near", "close to": "near", "alongside": "near", "around": "near",
+    "near to": "near", "close to": "near", "closer to": "near", "nearer to": "near",
+    "nearer": "near", "closer": "near", "up close to": "near", "alongside": "near",
+    "around": "near",
     "round": "near", "by the side of": "near", "nearby": "near", "right next to": "near",
     "left of": "left_of", "to the left of": "left_of", "on the left of": "left_of",
     "on the left side of": "left_of", "to the left side of": "left_of",
@@ -201,6 +203,7 @@ UNSUPPORTED_VERBS = (
     "flip", "rotate", "spin", "shake", "wave", "push", "pull", "roll", "squeeze", "paint",
     "draw", "write", "read", "tell", "say", "count", "find", "show", "look", "see", "bake",
     "drink", "play", "jump", "fly", "stir", "heat", "cool", "hide", "nail", "boil", "fry",
+    "tighten", "loosen", "fasten", "unscrew",
 )  # fmt: skip
 """Actions pfea cannot do: refused by name rather than misread as a move."""
 

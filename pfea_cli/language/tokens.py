@@ -184,7 +184,21 @@ def tokenize(text: str) -> list[Token]:
             out.append(_unknown(w, len(out)))
             i += 1
     _letters(out)
+    _comparative_places(out)
     return out
+
+
+def _comparative_places(toks: list[Token]) -> None:
+    """'move the cup closer to the plate': with no other place in its clause, 'closer to' is
+    where it goes ('the block closer to the box' picks one when a place follows)."""
+    for k, t in enumerate(toks):
+        if t.kind != "NEAREST" or t.text not in ("closer to", "nearer to"):
+            continue
+        rest = toks[k + 1 :]
+        end = next((j for j, u in enumerate(rest) if u.kind in ("CONJ", "PUNCT", "THEN")),
+                   len(rest))  # fmt: skip
+        if not any(u.kind == "REL" for u in rest[:end]):
+            toks[k] = Token(t.text, "REL", "near", t.index)
 
 
 def _unknown(word: str, index: int) -> Token:

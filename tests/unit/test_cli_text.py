@@ -77,6 +77,7 @@ ALLOWED = {
     "len(result.attempts)",
     "ms",
     "len(commands)",
+    "len(plan.jobs)",
     "noise",
     "bench.LEAD_S",
     "bench.TRAIL_S",
