@@ -55,7 +55,7 @@ def is_stack_verb(verb: Token, toks: list[Token]) -> bool:
 
 
 def is_line_verb(verb: Token, toks: list[Token]) -> bool:
-    if verb.text in _LINE_TEXT:
+    if verb.text in _LINE_TEXT or _ordered_where_they_are(verb, toks):
         return True
     if any(t.kind == "TOGETHER" and t.text not in ("on top of each other",) for t in toks):
         return True
@@ -63,6 +63,26 @@ def is_line_verb(verb: Token, toks: list[Token]) -> bool:
         t.text in ("left to right", "right to left") for t in toks
     )
     return "line" in verb.value and has_dir
+
+
+_PLACE_NOUNS = frozenset({"NAME", "CAT", "COLOR", "LETTER", "GEN"})
+
+
+def _ordered_where_they_are(verb: Token, toks: list[Token]) -> bool:
+    """'put the letters in alphabetical order', 'order the blocks by number of corners': an
+    order and no place to put them (a row on the table)."""
+    if "place" not in verb.value and "line" not in verb.value:
+        return False
+    if not any(t.kind == "ORDER" for t in toks[toks.index(verb) + 1 :]):
+        return False
+    for k, t in enumerate(toks):
+        if t.kind == "REL":
+            j = k + 1
+            while j < len(toks) and toks[j].kind == "DET":
+                j += 1
+            if j < len(toks) and toks[j].kind in _PLACE_NOUNS:
+                return False  # 'put the fruits on the plate in order of size'
+    return True
 
 
 def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> Stack | Place:

@@ -238,3 +238,39 @@ def test_everything_else_with_a_tag_is_the_rest_of_them() -> None:
     things = scene("chips", "chocolate_bar", "cookie", "chewing_gum", "toothbrush", "box")
     got = moves("put the cookie and everything else edible in the box", things)
     assert sorted(got) == [("bag of chips", "box"), ("chocolate bar", "box"), ("cookie", "box")]
+
+
+MIXED = scene("pentagon_block", "triangle_block", "hexagon_block", "square_block")
+
+
+@pytest.mark.parametrize(
+    "text, obs_name, first",
+    [
+        ("put the letters in alphabetical order", "LETTERS", "letter A block"),
+        ("arrange the letters in alphabetical order", "LETTERS", "letter A block"),
+        ("order the blocks by number of corners", "MIXED", "triangle block"),
+        ("put the blocks in order of their number of corners, most first", "MIXED",
+         "hexagon block"),
+    ],
+)  # fmt: skip
+def test_an_order_with_no_place_is_a_row(text, obs_name, first) -> None:
+    plan = RulesBrain().plan(text, globals()[obs_name])
+    assert plan.steps and {s.skill for s in plan.steps} == {"put_near"}, plan.message
+    assert first in plan.steps[0].args or first in plan.steps[-1].args
+
+
+def test_a_move_with_a_place_and_an_order_is_not_a_row() -> None:
+    plan = RulesBrain().plan("put the fruits on the plate in order of size", FRUIT)
+    assert not any(s.skill == "put_near" for s in plan.steps)
+
+
+def test_the_other_plate_after_one_plate() -> None:
+    got = moves("put the strawberry on one plate and the lemon on the other", PLATES)
+    assert sorted(got) == [("lemon", "white plate"), ("strawberry", "red plate")] or sorted(
+        got
+    ) == [("lemon", "red plate"), ("strawberry", "white plate")]
+
+
+def test_closer_to_is_a_place_when_no_other_is_said() -> None:
+    plan = RulesBrain().plan("bring the apple closer to the cup", scene("apple", "plate", "cup"))
+    assert [(s.skill, s.args[:2]) for s in plan.steps] == [("put_near", ("apple", "cup"))]
