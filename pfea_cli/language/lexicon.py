@@ -37,6 +37,8 @@ FILLERS = (
     "i'd appreciate it if you would", "mate", "buddy", "pal", "my friend", "if possible",
     "when you can", "when you get a chance", "at some point", "right now", "straight away",
     "at once", "for me thanks", "cheers mate", "thank you very much", "many thanks",
+    "you can see", "that you can see", "you see", "that you see", "i can see", "in view",
+    "on the table that you can see",
 )  # fmt: skip
 """Words that carry no content in a command. 'then', 'first', 'too', 'it', 'there' are also
 read by the parser where they matter (sequence, 'X too', pronouns); left over, they are filler."""
@@ -155,6 +157,15 @@ COLOR_WORDS = {"grey": "gray", "violet": "purple", "beige": "tan", "gold": "yell
                "golden": "yellow", "silver": "gray", "crimson": "red", "navy": "blue",
                "turquoise": "cyan", "teal": "cyan", "cream": "white",
                "light blue": "cyan"}  # fmt: skip
+
+_LIKE_COLOR = {"grass": "green", "the grass": "green", "leaves": "green", "a leaf": "green",
+               "the sky": "blue", "sky": "blue", "the sea": "blue", "the ocean": "blue",
+               "blood": "red", "fire": "red", "a fire engine": "red", "snow": "white",
+               "milk": "white", "the sun": "yellow", "sunshine": "yellow", "coal": "black",
+               "the night": "black"}  # fmt: skip
+for _thing, _c in _LIKE_COLOR.items():  # 'the block the colour of grass', 'as blue as the sky'
+    for _form in ("color of {}", "same color as {}", "the same color as {}", "colored like {}"):
+        COLOR_WORDS[_form.format(_thing)] = _c
 
 SUPERLATIVES: dict[str, tuple[str, str]] = {
     "biggest": ("size", "max"), "largest": ("size", "max"), "bigger": ("size", "max"),
@@ -404,6 +415,8 @@ def lexicon() -> dict[str, Entry]:
     for word, sym in SYMMETRY.items():
         lex[word] = Entry("SYM", sym)
     add(STACK_NOUNS, "STACKNOUN")
+    add(("starting with", "beginning with", "start with", "begin with", "starting from",
+         "beginning from", "start from"), "STARTW")  # fmt: skip
     add(
         (
             "touch",

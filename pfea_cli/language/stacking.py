@@ -96,7 +96,10 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
         _use(body[at : at + 3])
         body = body[:at] + body[at + 3 :]
     body = _drop_material(body)
+    first, body = _starting_with(body)
     ends, body = _ends(body)
+    if first is not None:
+        ends.setdefault("bottom", first)
     seq = _sequence(body, ends)
     di = dest_index(body)
     base_toks = body[di + 1 :] if di is not None else []
@@ -117,6 +120,20 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
     return Stack(objects or Ref(words="", generic=True, plural=True), base, order, seq,
                  ends.get("bottom"), ends.get("top"), objects.count if objects else None,
                  " ".join(t.text for t in toks))  # fmt: skip
+
+
+def _starting_with(body: list[Token]) -> tuple[Ref | None, list[Token]]:
+    """'stack them starting with the one with most corners': that one at the bottom."""
+    k = next((k for k, t in enumerate(body) if t.kind == "STARTW"), None)
+    if k is None:
+        return None, body
+    end = next((j for j in range(k + 1, len(body)) if body[j].kind in ("CONJ", "PUNCT")),
+               len(body))  # fmt: skip
+    ref = parse_ref(body[k + 1 : end])
+    if ref is None:
+        return None, body
+    _use(body[k:end])
+    return ref, body[:k] + body[end:]
 
 
 def _drop_material(body: list[Token]) -> list[Token]:

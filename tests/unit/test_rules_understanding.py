@@ -274,3 +274,31 @@ def test_the_other_plate_after_one_plate() -> None:
 def test_closer_to_is_a_place_when_no_other_is_said() -> None:
     plan = RulesBrain().plan("bring the apple closer to the cup", scene("apple", "plate", "cup"))
     assert [(s.skill, s.args[:2]) for s in plan.steps] == [("put_near", ("apple", "cup"))]
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("put the block that is the colour of grass in the blue bowl",
+         ("green block", "blue bowl")),
+        ("put the block with the same colour as the sky in the red bowl",
+         ("blue block", "red bowl")),
+        ("put the red block in the bowl the colour of the sky", ("red block", "blue bowl")),
+    ],
+)  # fmt: skip
+def test_a_colour_said_by_a_thing_of_that_colour(text, expected) -> None:
+    assert moves(text, BLOCKS) == [expected]
+
+
+def test_starting_with_puts_that_one_at_the_bottom() -> None:
+    plan = RulesBrain().plan(
+        "put the blocks one on top of another, starting with the one with most corners", CORNERS
+    )
+    assert plan.steps and plan.steps[0].args[1] == "hexagon block"
+    assert all(s.skill == "stack_on" for s in plan.steps)
+
+
+def test_sour_and_what_you_can_see() -> None:
+    assert moves("put the sour fruit on the red plate", PLATES) == [("lemon", "red plate")]
+    got = moves("put the last letter of the alphabet you can see in the box", LETTERS)
+    assert got == [("letter P block", "box")]
