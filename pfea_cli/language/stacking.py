@@ -80,8 +80,8 @@ def _ordered_where_they_are(verb: Token, toks: list[Token]) -> bool:
             j = k + 1
             while j < len(toks) and toks[j].kind == "DET":
                 j += 1
-            if j < len(toks) and toks[j].kind in _PLACE_NOUNS:
-                return False  # 'put the fruits on the plate in order of size'
+            if j < len(toks) and toks[j].kind not in ("ORDER", "PUNCT", "CONJ"):
+                return False  # 'on the plate in order of size', 'on top of the four-sided one'
     return True
 
 

@@ -302,3 +302,12 @@ def test_sour_and_what_you_can_see() -> None:
     assert moves("put the sour fruit on the red plate", PLATES) == [("lemon", "red plate")]
     got = moves("put the last letter of the alphabet you can see in the box", LETTERS)
     assert got == [("letter P block", "box")]
+
+
+def test_an_order_word_inside_a_description_is_not_a_row() -> None:
+    """'four-sided' is read as an order word; with a place said it is a move, not a row (it
+    was lined up and reported Done)."""
+    plan = RulesBrain().plan("Put the five-sided one on top of the four-sided one.", CORNERS)
+    assert [(s.skill, *s.args) for s in plan.steps] == [
+        ("stack_on", "pentagon block", "square block")
+    ]
