@@ -256,6 +256,13 @@ def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
         key = measure(quantity, scene)
         chosen = sorted(chosen, key=key, reverse=end == "max")
         margin = CLOSE_CALL_M if quantity in ("left", "right", "front") else 0.0
+        rank = ref.ordinal if ref.ordinal is not None and ref.ordinal > 1 else 1
+        if rank > 1:  # 'the second fruit from the left'
+            if len(chosen) < rank:
+                raise Refusal(f"I see only {len(chosen)}, so there is no '{ref.words}'")
+            _clear_winner(chosen, key, rank - 1, margin, ref)
+            _clear_winner(chosen, key, rank, margin, ref)
+            return [chosen[rank - 1]]
         _clear_winner(chosen, key, ref.count or 1, margin, ref)
         return chosen[: ref.count or 1]
     if ref.count is not None:

@@ -57,7 +57,9 @@ def destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Ac
         use(apart)
         spread = True
         per_dest = per_dest or 1
-    refs = _dest_refs(dest, relation, ctx, objects)
+    refs = _earlier_place(dest, ctx) or _dest_refs(
+        dest, relation, ctx, objects, top="top" in rel.text
+    )
     moved = [r for r in refs if r.exclude]  # 'put every letter in the box except H'
     if moved:
         objects = objects.with_(
@@ -102,13 +104,37 @@ def _distribution(dest: list[Token], objects: Ref) -> tuple[int | None, bool, li
     return per, each, out
 
 
-def _dest_refs(dest: list[Token], relation: str, ctx: Context, objects: Ref) -> tuple[Ref, ...]:
+_SAME = frozenset({"the same", "same", "that", "this"})
+_PLACE_WORDS = frozenset({"one", "place", "spot", "the same", "same"})
+
+
+def _earlier_place(dest: list[Token], ctx: Context) -> tuple[Ref, ...]:
+    """'... and the orange on the same one / in the same place / on that plate too': where
+    the clause before put things (its category, when one is said, must fit)."""
+    words = [t for t in dest if t.kind not in ("FILLER",)]
+    if not ctx.dest or not words or words[0].text not in _SAME:
+        return ()
+    rest = words[1:]
+    if len(rest) > 1 or (not rest and words[0].text in ("that", "this")):
+        return ()  # 'on top of that': the object just put there (pile_top)
+    if rest and rest[0].text not in _PLACE_WORDS:
+        said = parse_ref(keeping.copy_tokens(rest), pronouns=False)
+        before = {n for r in ctx.dest for n in r.named()}
+        if said is None or not before or not before <= {n for n in said.named()}:
+            return ()
+    use(dest)
+    return ctx.dest
+
+
+def _dest_refs(
+    dest: list[Token], relation: str, ctx: Context, objects: Ref, top: bool = False
+) -> tuple[Ref, ...]:
     if not [t for t in dest if not t.function] or all(
         t.text in ("it", "there", "them") or t.function for t in dest
     ):
         use(dest)
-        if any(t.text in ("it", "that", "this") for t in dest) and pile_top(ctx, relation):
-            return pile_top(ctx, relation)
+        if any(t.text in ("it", "that", "this") for t in dest) and pile_top(ctx, relation, top):
+            return pile_top(ctx, relation, top)
         if not ctx.dest and objects.nearest is not None and objects.nearest.describes_anything:
             return (objects.nearest,)  # 'move the block nearest the green bowl into it'
         if not ctx.dest:
@@ -144,14 +170,22 @@ def _between_pair(dest: list[Token]) -> tuple[Ref, ...]:
     return (first, second)
 
 
-def pile_top(ctx: Context, relation: str) -> tuple[Ref, ...]:
+def pile_top(ctx: Context, relation: str, top: bool = False) -> tuple[Ref, ...]:
     """'put the pentagon on the hexagon, then the square on it / on top of that': after one
     object was put on another that holds nothing (a block, a letter), 'it' is the one just put
-    there, the top of the pile. After 'on the plate' it stays the plate."""
+    there, the top of the pile. After 'on the plate' it stays the plate. 'On top of it' after
+    a block put in the box is that block."""
     last = ctx.objects
-    if relation != "on" or ctx.relation != "on" or last is None or last.plural or not ctx.dest:
+    if relation != "on" or last is None or last.plural or not ctx.dest:
         return ()
     entries = catalog()
+    if top and ctx.relation == "in":
+        moved = last.named()
+        if moved and all(n in entries and entries[n].supports for n in moved):
+            return (last,)
+        return ()
+    if ctx.relation != "on":
+        return ()
     under = {n for r in ctx.dest for n in r.named()}
     if not under or any(n in entries and (entries[n].container or entries[n].fixture)
                         for n in under):  # fmt: skip

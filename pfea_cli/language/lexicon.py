@@ -130,7 +130,8 @@ QUANTIFIERS: dict[str, Any] = {
 
 NUMBER_WORDS = {"one": 1, "two": 2, "three": 3, "four": 4, "five": 5, "six": 6, "seven": 7,
                 "eight": 8}  # fmt: skip
-ORDINALS = {"first": 1, "second": 2, "third": 3, "fourth": 4, "last": -1}
+ORDINALS = {"first": 1, "second": 2, "third": 3, "fourth": 4, "fifth": 5, "sixth": 6, "seventh": 7,
+            "eighth": 8, "last": -1}  # fmt: skip
 
 GENERIC = (
     "thing", "things", "object", "objects", "item", "items", "stuff", "everything", "whatever",

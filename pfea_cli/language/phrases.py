@@ -292,7 +292,12 @@ def _location(toks: list[Token], k: int, acc: Acc) -> int:
             t.used = True
         acc.location = "table"
         return j + 1
-    if j < len(toks) and toks[j].kind in ("POS", "SUP") and toks[k].value in ("on", "in"):
+    from_side = toks[k].value == "out_of" and acc.ordinal is not None  # 'second from the left'
+    if (
+        j < len(toks)
+        and toks[j].kind in ("POS", "SUP")
+        and (toks[k].value in ("on", "in") or from_side)
+    ):
         for t in toks[k : j + 1]:  # 'the one on the left', 'the thing on the right'
             t.used = True
         acc.superlative = toks[j].value

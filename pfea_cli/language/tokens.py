@@ -63,6 +63,7 @@ def normalise(text: str) -> list[str]:
     s = text.lower().replace("’", "'").replace("‘", "'").replace("`", "'")
     s = s.replace("-", " ").replace("/", " ").replace("&", " and ")
     s = re.sub(r"(\d)(st|nd|rd|th)\b", r"\1", s)
+    s = re.sub(r"\b(left|right)[ -]hand\b", r"\1", s)  # 'the left-hand side', 'right hand'
     words: list[str] = []
     for w in _WORD.findall(s):
         w = SPELLING.get(w, w)
@@ -185,7 +186,20 @@ def tokenize(text: str) -> list[Token]:
             i += 1
     _letters(out)
     _comparative_places(out)
+    _same_place(out)
     return out
+
+
+def _same_place(toks: list[Token]) -> None:
+    """'in the same place', 'on the same one': after a relation word, 'the same' describes the
+    place (the one used before), it does not repeat an action."""
+    for k in range(1, len(toks)):
+        t = toks[k]
+        if t.kind == "VERB" and t.text in ("the same", "same") and toks[k - 1].kind == "REL":
+            toks[k] = Token(t.text, "DET", "the", t.index)
+            nxt = toks[k + 1] if k + 1 < len(toks) else None
+            if nxt is not None and nxt.kind == "VERB" and nxt.text in ("place", "spot"):
+                toks[k + 1] = Token(nxt.text, "GEN", nxt.text, nxt.index)
 
 
 def _comparative_places(toks: list[Token]) -> None:

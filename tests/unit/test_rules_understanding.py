@@ -311,3 +311,45 @@ def test_an_order_word_inside_a_description_is_not_a_row() -> None:
     assert [(s.skill, *s.args) for s in plan.steps] == [
         ("stack_on", "pentagon block", "square block")
     ]
+
+
+def test_the_second_from_the_left() -> None:
+    row = scene("orange", "apple", "banana", "plate", "pear")  # left to right as listed
+    assert moves("put the second fruit from the left on the plate", row) == [("apple", "plate")]
+    assert moves("put the third fruit from the right on the plate", row) == [("apple", "plate")]
+    plan = RulesBrain().plan("put the fifth fruit from the left on the plate", row)
+    assert not plan.steps and "only 4" in plan.message
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("put the lemon on the red plate and the orange on the same one",
+         [("lemon", "red plate"), ("orange", "red plate")]),
+        ("put the orange on the white plate and the strawberry on that plate too",
+         [("orange", "white plate"), ("strawberry", "white plate")]),
+        ("put the orange on the white plate and the strawberry in the same place",
+         [("orange", "white plate"), ("strawberry", "white plate")]),
+    ],
+)  # fmt: skip
+def test_the_same_place_is_the_place_just_used(text, expected) -> None:
+    assert moves(text, PLATES) == expected
+
+
+def test_on_top_of_it_after_a_block_went_in_the_box_is_on_that_block() -> None:
+    things = scene("hexagon_block", "pentagon_block", "apple", "banana", "box")
+    plan = RulesBrain().plan("put the hexagon in the box and the pentagon on top of it", things)
+    assert [(s.skill, *s.args) for s in plan.steps] == [
+        ("pick_place", "hexagon block", "box"),
+        ("stack_on", "pentagon block", "hexagon block"),
+    ]
+    got = moves("put the apple in the box and the banana on top of it", things)
+    assert got == [("apple", "box"), ("banana", "box")]  # an apple holds nothing up
+
+
+def test_left_hand_side() -> None:
+    plan = RulesBrain().plan("put the banana on the left hand side of the box", TOOLS_AND_BANANA)
+    assert [(s.skill, *s.args) for s in plan.steps] == [("put_near", "banana", "box", "left")]
+
+
+TOOLS_AND_BANANA = scene("hammer", "box", "banana")
