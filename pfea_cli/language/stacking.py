@@ -126,7 +126,7 @@ def _starting_with(body: list[Token]) -> tuple[Ref | None, list[Token]]:
     """'stack them starting with the one with most corners': that one at the bottom."""
     k = next((k for k, t in enumerate(body) if t.kind == "STARTW"), None)
     if k is None:
-        return None, body
+        return _named_first(body)
     end = next((j for j in range(k + 1, len(body)) if body[j].kind in ("CONJ", "PUNCT")),
                len(body))  # fmt: skip
     ref = parse_ref(body[k + 1 : end])
@@ -134,6 +134,30 @@ def _starting_with(body: list[Token]) -> tuple[Ref | None, list[Token]]:
         return None, body
     _use(body[k:end])
     return ref, body[:k] + body[end:]
+
+
+def _named_first(body: list[Token]) -> tuple[Ref | None, list[Token]]:
+    """'stack the blocks on the plate, hexagon first': the one named first is the bottom."""
+    for k, t in enumerate(body):
+        if t.text != "first" or k == 0 or body[k - 1].kind not in ("NAME", "LETTER", "CAT"):
+            continue
+        start = k - 1
+        while start > 0 and body[start - 1].kind in ("DET", "NAME", "LETTER", "CAT", "COLOR"):
+            start -= 1
+        if (
+            start > 0
+            and body[start - 1].kind not in ("PUNCT", "CONJ")
+            and (body[start - 1].text != "with")
+        ):
+            continue  # 'stack the hexagon first' (the whole clause): not this
+        ref = parse_ref(body[start:k])
+        if ref is None or ref.plural:
+            continue
+        _use(body[start : k + 1])
+        if start > 0:
+            body[start - 1].used = True
+        return ref, body[: max(0, start - 1)] + body[k + 1 :]
+    return None, body
 
 
 def _drop_material(body: list[Token]) -> list[Token]:

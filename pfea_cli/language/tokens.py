@@ -187,7 +187,22 @@ def tokenize(text: str) -> list[Token]:
     _letters(out)
     _comparative_places(out)
     _same_place(out)
+    _first_as_adverb(out)
     return out
+
+
+def _first_as_adverb(toks: list[Token]) -> None:
+    """'put the apple first, then the pear': 'first' after a name says when, not which."""
+    for k in range(1, len(toks)):
+        t, prev = toks[k], toks[k - 1]
+        nxt = toks[k + 1] if k + 1 < len(toks) else None
+        if (
+            t.kind in ("ORD", "ORDER")
+            and t.text == "first"
+            and (prev.kind in ("NAME", "LETTER", "CAT"))
+            and (nxt is None or nxt.kind in ("CONJ", "PUNCT", "THEN", "SEQ", "REL"))
+        ):
+            toks[k] = Token(t.text, "FILLER", t.text, t.index)
 
 
 def _same_place(toks: list[Token]) -> None:

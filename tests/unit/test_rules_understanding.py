@@ -353,3 +353,19 @@ def test_left_hand_side() -> None:
 
 
 TOOLS_AND_BANANA = scene("hammer", "box", "banana")
+
+
+@pytest.mark.parametrize(
+    "text, bottom",
+    [("stack the blocks, the square first", "square block"),
+     ("stack the blocks with the triangle first", "triangle block")],
+)  # fmt: skip
+def test_the_block_named_first_is_the_bottom(text, bottom) -> None:
+    plan = RulesBrain().plan(text, CORNERS)
+    assert plan.steps and all(s.skill == "stack_on" for s in plan.steps), plan.message
+    assert plan.steps[0].args[1] == bottom
+
+
+def test_first_after_a_name_says_when() -> None:
+    got = moves("put the apple on the plate first, then the pear", FRUIT)
+    assert sorted(got) == [("apple", "plate"), ("pear", "plate")]
