@@ -129,16 +129,34 @@ def _single_words() -> dict[str, str]:
     }
 
 
+@lru_cache(maxsize=1)
+def _short_words() -> frozenset[str]:
+    """Content words of 3-4 letters ('put', 'box', 'blue'), for 4-letter typos."""
+    lex = lexicon()
+    return frozenset(
+        w for w, e in lex.items() if w.isalpha() and 3 <= len(w) <= 4 and e.kind in _TYPO_KINDS
+    )
+
+
 def _typo(word: str) -> str | None:
     """The one known word within one edit (a swap counts as one) of an unknown word."""
     if len(word) < 4 or not word.isalpha():
         return None
-    if len(word) == 4:  # 'aple', 'gren': only a dropped letter, so short words stay strict
+    if len(word) == 4:  # 'aple', 'gren', 'bleu', 'puth': one letter dropped, swapped or added
         hits = {w for w in _single_words() if len(w) == 5 and _drops_one(w, word)}
+        hits |= {w for w in _short_words() if len(w) == 4 and _swaps_two(w, word)}
+        hits |= {w for w in _short_words() if len(w) == 3 and _drops_one(word, w)}
         return hits.pop() if len(hits) == 1 else None
     hits = {w for w in _single_words() if abs(len(w) - len(word)) <= 1}
     hits = {w for w in hits if OSA.distance(word, w, score_cutoff=1) <= 1}
     return hits.pop() if len(hits) == 1 else None
+
+
+def _swaps_two(known: str, written: str) -> bool:
+    return any(
+        known[:k] + known[k + 1] + known[k] + known[k + 2 :] == written
+        for k in range(len(known) - 1)
+    )
 
 
 def _drops_one(known: str, written: str) -> bool:
@@ -188,20 +206,44 @@ def tokenize(text: str) -> list[Token]:
     _comparative_places(out)
     _same_place(out)
     _first_as_adverb(out)
+    _heard_colours(out)
     return out
 
 
-def _first_as_adverb(toks: list[Token]) -> None:
-    """'put the apple first, then the pear': 'first' after a name says when, not which."""
-    for k in range(1, len(toks)):
-        t, prev = toks[k], toks[k - 1]
-        nxt = toks[k + 1] if k + 1 < len(toks) else None
+_HOMOPHONES = {"read": "red", "blew": "blue"}
+
+
+def _heard_colours(toks: list[Token]) -> None:
+    """'the read bowl', 'the blew block': a colour heard as a word that sounds the same."""
+    for k in range(1, len(toks) - 1):
+        t = toks[k]
         if (
-            t.kind in ("ORD", "ORDER")
-            and t.text == "first"
-            and (prev.kind in ("NAME", "LETTER", "CAT"))
-            and (nxt is None or nxt.kind in ("CONJ", "PUNCT", "THEN", "SEQ", "REL"))
+            t.text in _HOMOPHONES
+            and toks[k - 1].kind == "DET"
+            and (toks[k + 1].kind in ("NAME", "CAT", "GEN"))
         ):
+            c = _HOMOPHONES[t.text]
+            toks[k] = Token(c, "COLOR", c, t.index, heard=t.text)
+
+
+def _first_as_adverb(toks: list[Token]) -> None:
+    """'put the apple first, then the pear', 'okay so first I want ...': 'first' says when,
+    not which (it stays an ordinal before a noun: 'the first letter')."""
+    for k in range(len(toks)):
+        t = toks[k]
+        if t.kind not in ("ORD", "ORDER") or t.text != "first":
+            continue
+        prev = toks[k - 1] if k else None
+        nxt = toks[k + 1] if k + 1 < len(toks) else None
+        said_when = (
+            prev is not None
+            and prev.kind in ("NAME", "LETTER", "CAT")
+            and (nxt is None or nxt.kind in ("CONJ", "PUNCT", "THEN", "SEQ", "REL"))
+        )
+        opens = (prev is None or prev.kind in ("FILLER", "PUNCT", "CONJ", "SEQ")) and (
+            nxt is None or nxt.kind in ("PUNCT", "VERB", "AUX", "FILLER")
+        )
+        if said_when or opens:
             toks[k] = Token(t.text, "FILLER", t.text, t.index)
 
 

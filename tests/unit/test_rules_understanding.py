@@ -369,3 +369,16 @@ def test_the_block_named_first_is_the_bottom(text, bottom) -> None:
 def test_first_after_a_name_says_when() -> None:
     got = moves("put the apple on the plate first, then the pear", FRUIT)
     assert sorted(got) == [("apple", "plate"), ("pear", "plate")]
+
+
+@pytest.mark.parametrize(
+    "text, obs, expected",
+    [
+        ("puth the appel on the plaet", FRUIT, [("apple", "plate")]),
+        ("put the bleu block in the read bowl", BLOCKS, [("blue block", "red bowl")]),
+        ("okay so first I want the apple on the plate, then the pear", FRUIT,
+         [("apple", "plate"), ("pear", "plate")]),
+    ],
+)  # fmt: skip
+def test_short_typos_homophones_and_an_opening_first(text, obs, expected) -> None:
+    assert sorted(moves(text, obs)) == sorted(expected)
