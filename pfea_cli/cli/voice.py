@@ -292,8 +292,24 @@ def _ask(message: dict[str, Any]) -> dict[str, Any]:
     raise AssertionError("unreachable")
 
 
-def status(as_json: JsonFlag = False) -> None:
+SnapshotOption = Annotated[
+    str | None,
+    typer.Option(
+        "--snapshot",
+        help="also write what the daemon's camera and perception see now to this .png "
+        "(between commands)",
+    ),
+]
+
+
+def status(as_json: JsonFlag = False, snapshot: SnapshotOption = None) -> None:
     """What the running daemon is doing."""
+    if snapshot:
+        path = str(Path(snapshot).expanduser().resolve())
+        if not path.endswith(".png"):
+            cli_common.fail(f"--snapshot {plain(snapshot)}: name a .png file")
+        shot = _ask({"cmd": "snapshot", "path": path})
+        console.print(f"{plain(shot.get('seen', ''))}; wrote {plain(path)}", highlight=False)
     s = _ask({"cmd": "status"})["status"]
     if as_json:
         cli_common.print_json(s)

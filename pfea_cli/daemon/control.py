@@ -28,7 +28,7 @@ from pfea_cli.config import DaemonSettings
 
 log = logging.getLogger(__name__)
 
-COMMANDS = ("status", "send", "stop", "shutdown")
+COMMANDS = ("status", "send", "stop", "shutdown", "snapshot")
 MAX_LINE = 64 * 1024
 """Bytes of one request line; longer requests are refused with this limit named."""
 MAX_REPLY = 1024 * 1024

@@ -258,8 +258,7 @@ class Daemon:
             self._note(question="")
 
     def ask(self, question: str) -> str | None:
-        """Speak `question`; the next utterance's transcript, or None (no answer: cancel).
-        What the handler and the low-confidence check call, from the worker thread."""
+        """Speak `question`; the next utterance's transcript, or None (no answer: cancel)."""
         return self.dialog.ask(question)
 
     def _run_command(self, text: str, confirm: bool = False, prepared: Any = None) -> None:
@@ -295,6 +294,8 @@ class Daemon:
         if cmd == "stop":
             self.stop_motion("socket")
             return {"stopped": True}
+        if cmd == "snapshot":  # daemon/turns.py
+            return turns.snapshot(self, msg.get("path"))
         self.shutdown()
         return {"shutting_down": True}
 
@@ -365,8 +366,7 @@ class Daemon:
     def wait_idle(self, timeout_s: float = 60.0) -> bool:
         end = time.monotonic() + timeout_s
         while time.monotonic() < end:
-            worker = self._worker
-            if worker is not None:
+            if (worker := self._worker) is not None:
                 worker.join(max(0.0, end - time.monotonic()))
             if self.speech.wait(max(0.0, end - time.monotonic())) and not self._busy.locked():
                 return True

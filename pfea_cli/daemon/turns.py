@@ -304,3 +304,21 @@ def spot_stop(d: Daemon, chunk: AudioChunk) -> None:
     samples = np.concatenate([c.samples for c in recent])
     utt = Utterance(samples, chunk.rate, recent[0].start_s, chunk.start_s + chunk.seconds)
     d.hearing.on_event(Event("spot", utt, d.endpointer.segment))
+
+
+def snapshot(d: Daemon, path: Any) -> dict[str, Any]:
+    """`pfea status --snapshot FILE`: what the rig's camera and perception see now, drawn into
+    FILE (between commands: the rig is the command thread's while one runs)."""
+    if not isinstance(path, str) or not path.endswith(".png"):
+        raise ValueError('snapshot needs {"path": "/absolute/file.png"}')
+    take = getattr(d.handler, "snapshot", None)
+    if take is None:
+        raise ValueError("this daemon's handler has no camera to take a snapshot with")
+    if not d._busy.acquire(blocking=False):
+        raise ValueError("busy with a command; try again when it is done (or say stop)")
+    try:
+        return {"snapshot": path, "seen": take(path)}
+    except Exception as exc:  # a failed picture is an answer, never the daemon's end
+        raise ValueError(f"no snapshot: {exc}") from None
+    finally:
+        d._busy.release()

@@ -122,6 +122,18 @@ class AgentSession:
         except RecordError as exc:
             raise SessionError(str(exc)) from None
 
+    def snapshot(self, path: str) -> str:
+        """The camera image with what perception sees now, drawn and written to `path`."""
+        import cv2
+
+        from pfea_cli.rigs.snapshot import snapshot_of
+
+        where = f"scene {self.scene}, seed {self.seed}" if self.world is not None else "the arm"
+        snap = snapshot_of(self.rig, self.cfg, where)
+        if not cv2.imwrite(path, cv2.cvtColor(snap.image, cv2.COLOR_RGB2BGR)):
+            raise SessionError(f"could not write {path}; name a .png file in a folder that exists")
+        return snap.lines[0]
+
     def run(
         self,
         instruction: str,

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -42,16 +43,29 @@ def take_snapshot(
 ) -> Snapshot:
     """Build the scene, look once with `[perception] engine`, draw; the rig is closed after."""
     with make_rig(cfg, scene, seed) as rig:
-        phrases = _phrases(instruction) if instruction else []
-        expect = getattr(rig.detector, "expect", None)
-        if phrases and callable(expect):
-            expect([p.words for p in phrases if p.words])
-        obs = rig.detector.observe()
-        rgb = obs.rgb if obs.rgb is not None else rig.world.render().rgb
-        roles, grounding = ground(instruction, obs) if instruction else ({}, [])
-        image, boxes = draw_detections(rgb, obs.objects, rig.world.camera, roles)
+        return snapshot_of(rig, cfg, f"scene {scene}, seed {seed}", instruction)
+
+
+def snapshot_of(rig: Any, cfg: Config, where: str, instruction: str | None = None) -> Snapshot:
+    """One look with the rig's detector, drawn (a simulated rig or a real one: the daemon's
+    `pfea status --snapshot` on the rig it is driving)."""
+    phrases = _phrases(instruction) if instruction else []
+    expect = getattr(rig.detector, "expect", None)
+    if phrases and callable(expect):
+        expect([p.words for p in phrases if p.words])
+    obs = rig.detector.observe()
+    world = getattr(rig, "world", None)
+    if obs.rgb is not None:
+        rgb = obs.rgb
+    elif world is not None:
+        rgb = world.render().rgb
+    else:
+        raise ValueError("the camera gave no colour image")
+    camera = world.camera if world is not None else rig.camera
+    roles, grounding = ground(instruction, obs) if instruction else ({}, [])
+    image, boxes = draw_detections(rgb, obs.objects, camera, roles)
     engine = cfg.perception.engine
-    lines = [f"scene {scene}, seed {seed}: {engine} sees {len(obs.objects)} object(s)"]
+    lines = [f"{where}: {engine} sees {len(obs.objects)} object(s)"]
     if instruction:
         lines.append(f'"{instruction}" (thick yellow: what moves, thick magenta: where it goes)')
     lines += grounding

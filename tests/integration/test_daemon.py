@@ -222,3 +222,35 @@ def test_a_stop_before_the_command_starts_moves_nothing(tmp_path) -> None:
     turns.run_command(d, "Stack the blocks.")
     assert late.commands == ["Stack the blocks."] and late.stops == 1
     assert d.record.results == [False, False] and time.monotonic() - t0 < 4.0
+
+
+def test_status_snapshot_draws_what_the_running_rig_sees(tmp_path) -> None:
+    """`pfea status --snapshot FILE`: the daemon's own rig (the simulated scene it drives)
+    looks once and writes the drawn camera image; refused while a command runs, one line."""
+    import cv2
+
+    from pfea_cli.rigs.session import AgentSession
+
+    session = AgentSession(Config(), 5, 0)
+    sock = tmp_path / "s.sock"
+    d = make_daemon(tmp_path, SilenceSource(), session, socket_path=sock)
+    runner = threading.Thread(target=d.run)
+    runner.start()
+    try:
+        out = tmp_path / "now.png"
+        reply = control.request(sock, {"cmd": "snapshot", "path": str(out)}, timeout_s=30.0)
+        assert reply["snapshot"] == str(out) and "sees 7 object(s)" in reply["seen"]
+        image = cv2.imread(str(out))
+        assert image is not None and image.shape[1] == Config().camera.width
+        with pytest.raises(control.ControlError, match="needs"):
+            control.request(sock, {"cmd": "snapshot", "path": "x.jpg"})
+        d._busy.acquire()  # a command is running
+        try:
+            with pytest.raises(control.ControlError, match="busy with a command"):
+                control.request(sock, {"cmd": "snapshot", "path": str(out)})
+        finally:
+            d._busy.release()
+    finally:
+        d.shutdown()
+        runner.join(10.0)
+        session.close()
