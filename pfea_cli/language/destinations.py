@@ -105,6 +105,7 @@ def _distribution(dest: list[Token], objects: Ref) -> tuple[int | None, bool, li
 
 
 _SAME = frozenset({"the same", "same", "that", "this"})
+_SIDES = frozenset({"left_of", "right_of", "in_front_of", "behind"})
 _PLACE_WORDS = frozenset({"one", "place", "spot", "the same", "same"})
 
 
@@ -139,6 +140,11 @@ def _dest_refs(
             return (objects.nearest,)  # 'move the block nearest the green bowl into it'
         if not ctx.dest:
             raise Unclear("put it where? Name the place, e.g. 'in the box'")
+        chain = ctx.objects is not None and not ctx.objects.plural and ctx.objects.named()
+        if relation in _SIDES and relation == ctx.relation and chain and ctx.objects is not None:
+            # 'the eraser to the left of the marker and the clip to the left of that': a row,
+            # so 'that' is the eraser (two things cannot both be just left of the marker)
+            return (ctx.objects,)
         return ctx.dest
     if relation == "between":
         two = _between_pair(dest)

@@ -64,6 +64,15 @@ def normalise(text: str) -> list[str]:
     s = s.replace("-", " ").replace("/", " ").replace("&", " and ")
     s = re.sub(r"(\d)(st|nd|rd|th)\b", r"\1", s)
     s = re.sub(r"\b(left|right)[ -]hand\b", r"\1", s)  # 'the left-hand side', 'right hand'
+    # 'to its left', 'on their right': to the left of it / them
+    s = re.sub(
+        r"\b(?:to|on|at) (its|their) (left|right)\b",
+        lambda m: f"to the {m.group(2)} of {'it' if m.group(1) == 'its' else 'them'}",
+        s,
+    )
+    # 'move the marker so it's / so that it is to the right of ...': the place it goes
+    s = re.sub(r"\bso (?:that )?(?:it's|it is|they're|they are|"
+               r"(?:it|they) (?:ends? up|sits?|stands?|lies|lie)) ", "", s)  # fmt: skip
     words: list[str] = []
     for w in _WORD.findall(s):
         w = SPELLING.get(w, w)

@@ -382,3 +382,25 @@ def test_first_after_a_name_says_when() -> None:
 )  # fmt: skip
 def test_short_typos_homophones_and_an_opening_first(text, obs, expected) -> None:
     assert sorted(moves(text, obs)) == sorted(expected)
+
+
+DESK = scene("marker", "box", "eraser", "tape_roll", "binder_clip", "stapler")  # none yet as said
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        # the same side twice: a row, 'that' / 'its' is the one just placed
+        ("put the eraser to the left of the marker and the clip to the left of that",
+         [("eraser", "marker", "left"), ("metal clip", "eraser", "left")]),
+        ("put the stapler to the right of the marker, then the tape roll to its right",
+         [("stapler", "marker", "right"), ("tape roll", "stapler", "right")]),
+        # another side: 'it' stays the anchor
+        ("put the clip in front of the box and the eraser behind it",
+         [("metal clip", "box", "front"), ("eraser", "box", "behind")]),
+        ("move the marker so it's to the right of the tape roll",
+         [("marker", "tape roll", "right")]),
+    ],
+)  # fmt: skip
+def test_sides_with_pronouns(text, expected) -> None:
+    assert moves(text, DESK) == expected
