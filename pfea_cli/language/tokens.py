@@ -216,6 +216,32 @@ def tokenize(text: str) -> list[Token]:
     _same_place(out)
     _first_as_adverb(out)
     _heard_colours(out)
+    out = _article_a(out)
+    return out
+
+
+def _article_a(toks: list[Token]) -> list[Token]:
+    """'put a block in a bowl': 'a' is the article, not the letter A (which is 'the a block',
+    'letter A block' or a capital A)."""
+    out: list[Token] = []
+    lex = lexicon()
+    for t in toks:
+        prev = out[-1] if out else None
+        if (
+            t.kind == "NAME"
+            and t.text == "a block"
+            and not t.heard
+            and (prev is None or prev.kind not in ("DET", "LETTER"))
+        ):
+            entry = lex["block"]
+            out += [
+                Token("a", "DET", "a", t.index),
+                Token("block", entry.kind, entry.value, t.index),
+            ]
+            continue
+        out.append(t)
+    for k, t in enumerate(out):
+        t.index = k
     return out
 
 

@@ -404,3 +404,10 @@ DESK = scene("marker", "box", "eraser", "tape_roll", "binder_clip", "stapler")  
 )  # fmt: skip
 def test_sides_with_pronouns(text, expected) -> None:
     assert moves(text, DESK) == expected
+
+
+def test_a_block_is_any_block_not_the_letter_a() -> None:
+    things = scene("letter_a", "red_block", "green_block", "red_bowl", "box")
+    got = moves("put a block in the box", things)
+    assert len(got) == 1 and got[0][0] in ("red block", "green block")
+    assert moves("put the a block in the box", things) == [("letter A block", "box")]
