@@ -253,6 +253,8 @@ def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
         return chosen[: ref.count or 1]
     if ref.superlative is not None:
         quantity, end = ref.superlative
+        if quantity == "middle":  # 'the block in the middle': of an odd row, left to right
+            return [_middle(chosen, scene, ref)]
         key = measure(quantity, scene)
         chosen = sorted(chosen, key=key, reverse=end == "max")
         margin = CLOSE_CALL_M if quantity in ("left", "right", "front") else 0.0
@@ -284,6 +286,25 @@ def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
         labels = tuple(o.label for o in chosen)
         raise Refusal(_which(ref.words, labels, chosen), labels, ref.words)
     return chosen
+
+
+def _middle(chosen: list[ObjectView], scene: Scene, ref: Ref) -> ObjectView:
+    key = measure("left", scene)
+    row = sorted(chosen, key=key)
+    if len(row) % 2 == 0 or len(row) < 3:
+        labels = tuple(o.label for o in row)
+        raise Refusal(
+            f"with {len(row)} of them none is in the middle: which do you mean by '{ref.words}'?",
+            labels,
+            ref.words,
+        )
+    k = len(row) // 2
+    if abs(key(row[k]) - key(row[k - 1])) < CLOSE_CALL_M or abs(key(row[k + 1]) - key(row[k])) < (
+        CLOSE_CALL_M
+    ):
+        labels = tuple(o.label for o in row[k - 1 : k + 2])
+        raise Refusal(_which(ref.words, labels, row[k - 1 : k + 2]), labels, ref.words)
+    return row[k]
 
 
 CLOSE_CALL_M = 0.02

@@ -79,6 +79,8 @@ the parser picks by what follows (a destination, an order, 'up')."""
 RELATIONS: dict[str, str] = {
     "in": "in", "into": "in", "inside": "in", "inside of": "in", "in to": "in", "within": "in",
     "on": "on", "onto": "on", "on to": "on", "on top of": "on", "upon": "on", "atop": "on",
+    "in the middle of": "in", "into the middle of": "in", "in the center of": "in",
+    "on the middle of": "on", "onto the middle of": "on", "at the center of": "in",
     "over to": "in", "to": "in", "at": "in",
     "next to": "near", "beside": "near", "besides": "near", "by": "near", "near": "near",
     "near to": "near", "close to": "near", "closer to": "near", "nearer to": "near",
@@ -180,6 +182,14 @@ SUPERLATIVES: dict[str, tuple[str, str]] = {
     "backmost": ("front", "min"), "furthest back": ("front", "min"),
     "farthest": ("front", "min"), "furthest": ("front", "min"), "nearest me": ("front", "max"),
     "closest to me": ("front", "max"), "nearest to me": ("front", "max"),
+    # the robot stands at the back of the table, the user at the front
+    "closest to the robot": ("front", "min"), "nearest the robot": ("front", "min"),
+    "nearest to the robot": ("front", "min"), "closest to the arm": ("front", "min"),
+    "nearest the arm": ("front", "min"), "closest to you": ("front", "min"),
+    "nearest you": ("front", "min"), "nearest to you": ("front", "min"),
+    "farthest from the robot": ("front", "max"), "furthest from the robot": ("front", "max"),
+    "farthest from you": ("front", "max"), "furthest from you": ("front", "max"),
+    "farthest from me": ("front", "min"), "furthest from me": ("front", "min"),
 }  # fmt: skip
 """Adjectives that pick one object by a measured quantity: (quantity, max|min)."""
 
@@ -190,7 +200,8 @@ FARTHEST = ("furthest from", "farthest from", "furthest away from", "farthest aw
 
 SIZE_ADJ = {"big": ("size", "max"), "large": ("size", "max"), "small": ("size", "min"),
             "little": ("size", "min"), "tiny": ("size", "min"), "long": ("length", "max"),
-            "tall": ("height", "max"), "short": ("height", "min")}  # fmt: skip
+            "tall": ("height", "max"), "short": ("height", "min"), "heavy": ("size", "max"),
+            "heavier": ("size", "max")}  # fmt: skip
 """Plain size adjectives: between two of a kind they pick the bigger/smaller one."""
 
 POSITION_ADJ = {"left": ("left", "max"), "right": ("right", "max"), "front": ("front", "max"),

@@ -292,6 +292,16 @@ def _location(toks: list[Token], k: int, acc: Acc) -> int:
             t.used = True
         acc.location = "table"
         return j + 1
+    middle = j < len(toks) and toks[j].kind == "LOC" and toks[j].text in ("middle", "center")
+    if (
+        middle
+        and toks[k].value in ("in", "on")
+        and (j + 1 == len(toks) or toks[j + 1].text != "of")
+    ):
+        for t in toks[k : j + 1]:  # 'the fruit in the middle': of them, left to right
+            t.used = True
+        acc.superlative = ("middle", "min")
+        return j + 1
     from_side = toks[k].value == "out_of" and acc.ordinal is not None  # 'second from the left'
     if (
         j < len(toks)

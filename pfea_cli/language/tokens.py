@@ -216,6 +216,11 @@ def tokenize(text: str) -> list[Token]:
     _same_place(out)
     _first_as_adverb(out)
     _heard_colours(out)
+    for k, t in enumerate(out[:-1]):  # 'the middle block', 'the centre one'
+        if t.kind == "LOC" and t.text in ("middle", "center") and out[k + 1].kind in (
+            "NAME", "CAT", "GEN"
+        ) and k > 0 and out[k - 1].kind == "DET":  # fmt: skip
+            out[k] = Token(t.text, "SUP", ("middle", "min"), t.index)
     out = _article_a(out)
     return out
 

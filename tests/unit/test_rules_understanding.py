@@ -411,3 +411,24 @@ def test_a_block_is_any_block_not_the_letter_a() -> None:
     got = moves("put a block in the box", things)
     assert len(got) == 1 and got[0][0] in ("red block", "green block")
     assert moves("put the a block in the box", things) == [("letter A block", "box")]
+
+
+def test_the_middle_one_and_the_robots_side() -> None:
+    row = scene("red_block", "green_block", "blue_block", "red_bowl")
+    assert moves("put the middle block in the red bowl", row) == [("green block", "red bowl")]
+    assert moves("put the block in the middle in the red bowl", row) == [
+        ("green block", "red bowl")
+    ]
+    plan = RulesBrain().plan("put the fruit in the middle on the plate", FRUIT)
+    assert not plan.steps and "none is in the middle" in plan.message  # four fruits
+    assert moves("put the lemon in the middle of the red plate", PLATES) == [("lemon", "red plate")]
+
+
+def test_closest_to_the_robot_is_the_back_of_the_table() -> None:
+    back = view("red_block", 0.35, 0.0)  # the robot's base is at x = 0
+    front = view("blue_block", 0.65, 0.1)
+    obs = Observation((back, front, view("red_bowl", 0.5, -0.3)))
+    assert moves("put the block closest to the robot in the red bowl", obs) == [
+        ("red block", "red bowl")
+    ]
+    assert moves("put the block nearest me in the red bowl", obs) == [("blue block", "red bowl")]
