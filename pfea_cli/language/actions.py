@@ -12,6 +12,7 @@ from pfea_cli.language.frames import Action, Keep, LineUp, Pick, Place, Ref, Sta
 from pfea_cli.language.lexicon import (
     TABLE_WORDS,
 )
+from pfea_cli.language.orders import read_order
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
 
@@ -104,7 +105,10 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
         return _done(ctx, stacking.parse_stack(toks, verb, ctx.objects))
     if stacking.is_line_verb(verb, toks):
         return _done(ctx, stacking.parse_line(toks, verb, ctx.objects))
-    return _done(ctx, _place(toks, verb, ctx))
+    place = _place(toks, verb, ctx)
+    if isinstance(place, Place) and place.dest:
+        read_order(toks)  # 'put the letters in the box in alphabetical order': one by one
+    return _done(ctx, place)
 
 
 def _done(ctx: Context, action: Action) -> list[Action]:
@@ -311,6 +315,16 @@ def _objects(obj_toks: list[Token], ctx: Context, verb: Token | None) -> Ref:
     if ref.ordinal is not None and ref.generic and not ref.categories and ctx.objects:
         # 'two blocks on the plate and the third one in the box': the one left of those
         ref = ref.with_(categories=ctx.objects.categories, rest=True)
+    before = ctx.objects
+    if (
+        ref.rest
+        and not (ref.categories or ref.names or ref.tags)
+        and before is not None
+        and (before.count or before.quantity in ("some", "half"))
+        and (before.categories or before.tags)
+    ):
+        # 'two fruits on the red plate and the rest on the white one': the rest of the fruit
+        ref = ref.with_(categories=before.categories, tags=before.tags)
     return ref
 
 

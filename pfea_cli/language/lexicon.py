@@ -259,7 +259,8 @@ MATCH_WORDS = ("same", "match", "matching", "matches", "matched", "own", "corres
                "its own", "their own", "its", "their", "same as")  # fmt: skip
 MISMATCH_WORDS = ("different", "non matching", "nonmatching", "mismatched", "another",
                   "wrong", "other", "not matching", "doesn't match", "don't match",
-                  "does not match", "do not match", "a different")  # fmt: skip
+                  "does not match", "do not match", "a different", "differently",
+                  "differently colored", "a differently colored", "unmatched")  # fmt: skip
 CHOICE_WORDS = ("whichever", "whichever is easier", "whichever you like", "either",
                 "doesn't matter which", "it doesn't matter which", "does not matter which",
                 "no matter which", "either one", "any of them", "either of them",

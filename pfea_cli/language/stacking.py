@@ -292,8 +292,8 @@ def read_match(dest: list[Token], ref: Ref) -> Ref:
     """'the bowl of the same colour', 'a bowl that doesn't match its colour', 'bowls so that
     none of them ends up in its own colour': pair objects with containers by colour."""
     kinds = {t.kind for t in dest} | {"MATCH" for t in dest if "same" in t.text.split()}
-    if kinds & {"MISMATCH"} and any("match" in t.text for t in dest):
-        kinds.add("COLORWORD")  # 'bowls that don't match'
+    if kinds & {"MISMATCH"} and any("match" in t.text or "color" in t.text for t in dest):
+        kinds.add("COLORWORD")  # 'bowls that don't match', 'a differently coloured bowl'
     texts = [t.text for t in dest]
     by_colour = any(a in ("by", "according to") and b in ("color", "colors")
                     for a, b in zip(texts, texts[1:]))  # fmt: skip

@@ -432,3 +432,22 @@ def test_closest_to_the_robot_is_the_back_of_the_table() -> None:
         ("red block", "red bowl")
     ]
     assert moves("put the block nearest me in the red bowl", obs) == [("blue block", "red bowl")]
+
+
+def test_the_rest_after_a_count_is_the_rest_of_that_kind() -> None:
+    plates = scene("apple", "lemon", "strawberry", "orange", "soap", "red_plate", "white_plate")
+    got = moves("put two fruits on the red plate and the rest on the white one", plates)
+    assert len(got) == 4 and all(obj != "bar of soap" for obj, _ in got)  # the soap stays
+    assert sum(dest == "red plate" for _, dest in got) == 2
+
+
+def test_an_order_with_a_container_is_the_order_of_the_moves() -> None:
+    got = moves("put the letters in the box in alphabetical order", LETTERS)
+    assert [obj for obj, _ in got] == [
+        "letter A block", "letter F block", "letter H block", "letter P block"
+    ]  # fmt: skip
+
+
+def test_a_differently_coloured_bowl() -> None:
+    got = moves("put every block into a differently coloured bowl", BLOCKS)
+    assert len(got) == 3 and all(o.split()[0] != d.split()[0] for o, d in got)
