@@ -11,7 +11,15 @@ from dataclasses import dataclass, field
 from itertools import permutations
 from typing import Any
 
-from pfea_cli.agent.resolve import Refusal, Scene, resolve, resolve_dest, supports, the
+from pfea_cli.agent.resolve import (
+    Refusal,
+    Scene,
+    measure,
+    resolve,
+    resolve_dest,
+    supports,
+    the,
+)
 from pfea_cli.agent.rules_stack import plan_line, plan_stack
 from pfea_cli.language.frames import Command, Keep, LineUp, Pick, Place, Ref, Stack
 from pfea_cli.messages import ObjectView, Step
@@ -104,6 +112,10 @@ def _place(p: Place, scene: Scene, draft: Draft) -> None:
     objs = [o for o in resolve(ref, scene) if o.name not in draft.moved or p.objects.names]
     if not objs:
         return  # 'clear the table, everything goes into the box': said twice, done once
+    if p.order is not None:  # the moves one by one in the order said
+        key, direction = p.order
+        objs = sorted(objs, key=measure("letter" if key == "auto" else key, scene),
+                      reverse=direction == "desc")  # fmt: skip
     if p.objects.quantity in ("some", "half") and not p.objects.rest and not spread:
         scene.rest_of = list(objs)  # 'some of the fruits here and the rest there'
         objs = sorted(objs, key=_size)[: max(1, len(objs) // 2)]

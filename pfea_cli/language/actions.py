@@ -107,7 +107,11 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
         return _done(ctx, stacking.parse_line(toks, verb, ctx.objects))
     place = _place(toks, verb, ctx)
     if isinstance(place, Place) and place.dest:
-        read_order(toks)  # 'put the letters in the box in alphabetical order': one by one
+        order = read_order(toks)  # 'put the letters in the box in alphabetical order'
+        if order is not None:
+            from dataclasses import replace
+
+            place = replace(place, order=order)
     return _done(ctx, place)
 
 

@@ -90,6 +90,8 @@ class Place:
     tidy: bool = False
     """'tidy / organize / put away X': with no destination said, where such things belong."""
     text: str = ""
+    order: tuple[str, str] | None = None
+    """'... in the box in alphabetical order': the order of the moves (key, asc | desc)."""
 
 
 @dataclass(frozen=True)

@@ -446,6 +446,8 @@ def test_an_order_with_a_container_is_the_order_of_the_moves() -> None:
     assert [obj for obj, _ in got] == [
         "letter A block", "letter F block", "letter H block", "letter P block"
     ]  # fmt: skip
+    got = moves("put the letters in the box in reverse alphabetical order", LETTERS)
+    assert [obj for obj, _ in got][0] == "letter P block"
 
 
 def test_a_differently_coloured_bowl() -> None:
