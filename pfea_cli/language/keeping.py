@@ -70,7 +70,8 @@ def stays(toks: list[Token]) -> Keep | None:
 def but_stays(toks: list[Token]) -> int | None:
     """Where '..., but the pear stays where it is' starts inside one clause with a verb."""
     for k, t in enumerate(toks):
-        if k and t.is_("EXCEPT", "but") and any(u.kind == "VERB" for u in toks[:k]):
+        said = any(u.kind in ("VERB", "NAME", "CAT", "LETTER") for u in toks[:k])
+        if k and t.is_("EXCEPT", "but") and said:  # '..., and the pliers too but X stays'
             rest = toks[k + 1 :]
             if not any(u.kind == "VERB" for u in rest) and stays(copy_tokens(toks[k:])):
                 return k

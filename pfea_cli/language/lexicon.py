@@ -38,7 +38,11 @@ FILLERS = (
     "when you can", "when you get a chance", "at some point", "right now", "straight away",
     "at once", "for me thanks", "cheers mate", "thank you very much", "many thanks",
     "you can see", "that you can see", "you see", "that you see", "i can see", "in view",
-    "on the table that you can see",
+    "on the table that you can see", "what i need is", "what i need is for you to",
+    "what i want is", "what i want is for you to", "what i'd like is", "what i would like is",
+    "all i need is", "all i want is", "for you to", "that's it", "that is it", "that's all",
+    "that is all", "and that's it", "a bit", "a little bit", "lastly", "last of all",
+    "finally", "to finish", "to finish off",
 )  # fmt: skip
 """Words that carry no content in a command. 'then', 'first', 'too', 'it', 'there' are also
 read by the parser where they matter (sequence, 'X too', pronouns); left over, they are filler."""
@@ -269,7 +273,8 @@ SEQUENCE = ("then", "and then", "after that", "afterwards", "next", "finally", "
             "followed by", "and after that", "later")  # fmt: skip
 CORRECTION = ("no wait", "wait", "sorry", "i mean", "i meant", "no sorry", "no no", "oops",
               "scratch that", "make that", "or rather", "rather", "no i mean", "no",
-              "actually", "not that", "i said")  # fmt: skip
+              "actually", "not that", "i said", "that means", "which means", "meaning",
+              "namely", "that is to say")  # fmt: skip
 GLUE = ("use", "used", "using", "come", "comes", "made", "has", "have", "having", "got", "find",
         "you'd", "you would", "would", "might", "normally", "usually",
         "is", "are", "people", "someone", "something", "anything", "one", "things",

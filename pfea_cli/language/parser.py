@@ -126,9 +126,16 @@ def _joins(p: Piece, prev: Piece, prev_tokens: list[Token]) -> bool:
         return True
     if p.sep == "then" or actions.says_too(p.tokens):
         return False
-    if _in_exception(prev_tokens):
-        return True  # '... except for the banana and the apple'
+    if _in_exception(prev_tokens) or (not p.has_dest and _in_correction(prev_tokens)):
+        return True  # '... except for the banana and the apple', ', I mean the lemon and the pear'
     return not prev.has_dest or actions.is_keep_clause(prev_tokens)
+
+
+def _in_correction(toks: list[Token]) -> bool:
+    """The clause so far ends in what a correction says instead ('..., I mean the lemon')."""
+    last = next((k for k in range(len(toks) - 1, -1, -1)
+                 if toks[k].kind == "CORR" or toks[k].text in _CORRECTIONS), None)  # fmt: skip
+    return last is not None and not any(t.kind in ("REL", "VERB") for t in toks[last + 1 :])
 
 
 def _in_exception(toks: list[Token]) -> bool:

@@ -70,6 +70,10 @@ def normalise(text: str) -> list[str]:
         lambda m: f"to the {m.group(2)} of {'it' if m.group(1) == 'its' else 'them'}",
         s,
     )
+    # 'grab the banana and put that one on the plate': it
+    s = re.sub(
+        r"\b(?:that|this) one (?=(?:on|in|into|onto|next|beside|near|to|behind)\b)", "it ", s
+    )
     # 'move the marker so it's / so that it is to the right of ...': the place it goes
     s = re.sub(r"\bso (?:that )?(?:it's|it is|they're|they are|"
                r"(?:it|they) (?:ends? up|sits?|stands?|lies|lie)) ", "", s)  # fmt: skip
@@ -271,7 +275,7 @@ def _first_as_adverb(toks: list[Token]) -> None:
     not which (it stays an ordinal before a noun: 'the first letter')."""
     for k in range(len(toks)):
         t = toks[k]
-        if t.kind not in ("ORD", "ORDER") or t.text != "first":
+        if t.kind not in ("ORD", "ORDER") or t.text not in ("first", "last"):
             continue
         prev = toks[k - 1] if k else None
         nxt = toks[k + 1] if k + 1 < len(toks) else None
@@ -281,8 +285,8 @@ def _first_as_adverb(toks: list[Token]) -> None:
             and (nxt is None or nxt.kind in ("CONJ", "PUNCT", "THEN", "SEQ", "REL"))
         )
         opens = (prev is None or prev.kind in ("FILLER", "PUNCT", "CONJ", "SEQ")) and (
-            nxt is None or nxt.kind in ("PUNCT", "VERB", "AUX", "FILLER")
-        )
+            nxt is None or nxt.kind in ("PUNCT", "VERB", "AUX", "FILLER", "DET")
+        )  # 'okay so first I want ...', 'and last the green block goes ...'
         if said_when or opens:
             toks[k] = Token(t.text, "FILLER", t.text, t.index)
 

@@ -453,3 +453,30 @@ def test_an_order_with_a_container_is_the_order_of_the_moves() -> None:
 def test_a_differently_coloured_bowl() -> None:
     got = moves("put every block into a differently coloured bowl", BLOCKS)
     assert len(got) == 3 and all(o.split()[0] != d.split()[0] for o, d in got)
+
+
+TOOLS4 = scene("hammer", "screwdriver", "wrench", "pliers", "box")
+
+
+@pytest.mark.parametrize(
+    "text, obs, expected",
+    [
+        # an elided clause before 'but X stays' is still a move (the pliers were kept: Done)
+        ("put the hammer into the box and after that the pliers too but the wrench and "
+         "screwdriver should stay on the table", TOOLS4, [("hammer", "box"), ("pliers", "box")]),
+        # a correction's list goes on past 'and' (the orange went to the red plate: Done)
+        ("put the two citrus fruits on the white plate, I mean the lemon and the orange, and "
+         "the strawberry on the red plate", PLATES,
+         [("lemon", "white plate"), ("orange", "white plate"), ("strawberry", "red plate")]),
+        ("alright so what I need is for you to take the pear and put it on the plate and then "
+         "grab the banana and put that one on the plate as well", FRUIT,
+         [("banana", "plate"), ("pear", "plate")]),
+        ("put the red block in the blue bowl, then the blue block in the green bowl, and last "
+         "the green block goes in the red bowl", BLOCKS,
+         [("blue block", "green bowl"), ("green block", "red bowl"), ("red block", "blue bowl")]),
+        ("please put the letter F in the box and then the letter H too and that's it", LETTERS,
+         [("letter F block", "box"), ("letter H block", "box")]),
+    ],
+)  # fmt: skip
+def test_long_everyday_instructions(text, obs, expected) -> None:
+    assert sorted(moves(text, obs)) == sorted(expected)
