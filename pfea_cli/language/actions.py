@@ -78,6 +78,9 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
             lead.used = True  # 'first the banana on the plate, then ...'
     toks = keeping.corrected(toks)
     refusals.non_command(toks)
+    chain = _on_chain(toks)
+    if chain is not None:  # 'put the triangle on top of the square on top of the hexagon'
+        return parse_clause(chain[0], ctx) + parse_clause(chain[1], ctx)
     but = keeping.but_stays(toks)
     if but is not None:  # 'put the banana on the plate but the pear remains where it is'
         return parse_clause(toks[:but], ctx) + parse_clause(toks[but:], ctx)
@@ -113,6 +116,32 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
 
             place = replace(place, order=order)
     return _done(ctx, place)
+
+
+def _on_chain(toks: list[Token]) -> tuple[list[Token], list[Token]] | None:
+    """'put X on (top of) Y on (top of) Z': Y on Z first, then X on Y (both clauses keep the
+    verb). None unless the clause is exactly verb, X, on, Y, on, Z."""
+    verb = next((k for k, t in enumerate(toks) if t.kind == "VERB"), None)
+    ons = [k for k, t in enumerate(toks) if t.kind == "REL" and t.value == "on"]
+    if verb is None or len(ons) != 2 or not verb < ons[0] < ons[1]:
+        return None
+    first, middle, last = toks[verb + 1 : ons[0]], toks[ons[0] + 1 : ons[1]], toks[ons[1] + 1 :]
+    parts = [keeping.copy_tokens(p) for p in (first, middle, last)]
+    named = all(any(t.kind in ("NAME", "CAT", "LETTER") for t in p) for p in parts)
+    if not named or any(t.kind in ("PUNCT", "CONJ", "QUANT") for p in parts for t in p):
+        return None  # 'on the plate on the left' is one place; ', two on each plate'
+    refs = [parse_ref(p, pronouns=False) for p in parts]
+    if any(r is None for r in refs) or refs[1] is None or refs[1].plural:
+        return None
+    v, on1, on2 = toks[verb], toks[ons[0]], toks[ons[1]]
+    use([v, on1, on2, *first, *middle, *last])
+    lower = [_copy(v), *keeping.copy_tokens(middle), _copy(on2), *keeping.copy_tokens(last)]
+    upper = [_copy(v), *keeping.copy_tokens(first), _copy(on1), *keeping.copy_tokens(middle)]
+    return lower, upper
+
+
+def _copy(t: Token) -> Token:
+    return Token(t.text, t.kind, t.value, t.index)
 
 
 def _done(ctx: Context, action: Action) -> list[Action]:

@@ -25,7 +25,11 @@ def _use(*toks: Token) -> None:
 def read_order(toks: list[Token]) -> tuple[str, str] | None:
     """('letter' | 'sides' | 'size' | 'auto', 'asc' | 'desc') or None. 'asc': the first
     (bottom of a stack, left end of a line) has the least."""
+    before = [t.used for t in toks]
     found = _read_order(toks)
+    if found is None:  # nothing was an order: what the readers marked is not theirs
+        for t, used in zip(toks, before):
+            t.used = used
     if found is not None:  # 'in alphabetical order', 'by size': the preposition goes with it
         for k, t in enumerate(toks[:-1]):
             if t.text in ("in", "by", "according to", "based on") and toks[k + 1].used:
@@ -76,7 +80,7 @@ def _reverse(toks: list[Token]) -> bool:
 def _key(toks: list[Token]) -> str | None:
     """'of sides', 'by the number of corners', 'by size': what the order is by."""
     for k, t in enumerate(toks):
-        if t.text in _SIDES:
+        if t.text in _SIDES and not (k and toks[k - 1].kind in ("QUANT", "BARECOUNT")):
             said = ("number of", "the number of", "their", "its", "the")
             _use(t, *(u for u in toks[max(0, k - 3) : k] if u.text in said))
             return "sides"

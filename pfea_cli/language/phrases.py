@@ -324,17 +324,9 @@ def _word(t: Token, toks: list[Token], k: int, acc: Acc, pronouns: bool) -> int:
     if t.kind in READERS and t.kind not in ("DET", "QUANT"):
         acc.negated = negate
     nxt = toks[k + 1] if k + 1 < len(toks) else None
-    prev = toks[k - 1] if k else None
-    if (
-        t.kind == "QUANT"
-        and isinstance(t.value, int)
-        and prev is not None
-        and prev.text in ("with", "has", "having")
-        and (nxt is None or nxt.kind not in COUNTED)
-    ):
-        # 'the one with four': four of what is not said (sides? corners? objects?)
-        raise Unclear(f"'{prev.text} {t.text}' what? Say for example 'the one with {t.text} "
-                      "corners'", slot="")  # fmt: skip
+    if t.kind == "BARECOUNT":  # 'the one with four': four of what is not said (tokens.py)
+        raise Unclear(f"'with {t.text}' what? Say for example 'the one with {t.text} corners'",
+                      slot="")  # fmt: skip
     if t.kind == "GEN" and t.text == "one" and nxt is not None and nxt.kind in COUNTED:
         t.used = True  # 'one block', 'one red one'
         acc.count = 1

@@ -13,7 +13,9 @@ from pfea_cli.language.tokens import Token
 
 _STACK_TEXT = frozenset({"stack", "stack up", "pile up", "pile", "tower", "stacking", "piling"})
 _LINE_TEXT = frozenset({"line up", "line", "lay out", "put in a row", "row up"})
-_ENDS = frozenset({"bottom", "top", "base"})
+_ENDS = frozenset({"bottom", "top", "base", "foundation"})
+_AS_LISTED = frozenset({"in that order", "in this order", "in the order i said",
+                        "in the order i named them", "in that sequence"})  # fmt: skip
 
 
 def _use(toks: list[Token]) -> None:
@@ -107,6 +109,10 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
     objects = parse_ref(obj_toks) if obj_toks else None
     if objects is not None and objects.pronoun:
         objects = previous
+    said = [t for t in toks if t.text in _AS_LISTED]
+    if said and objects is not None and len(objects.names) >= 2 and not seq:
+        _use(said)  # 'stack the hexagon, the pentagon and the square, in that order'
+        seq = tuple(Ref(words=w, names=(g,)) for g, w in zip(objects.names, objects.name_words))
     base = None
     if di is not None:
         body[di].used = True
@@ -184,9 +190,9 @@ def _ends(body: list[Token]) -> tuple[dict[str, Ref], list[Token]]:
             continue
         j = k - 1
         while j >= 0 and (
-            body[j].kind in ("REL", "DET", "AUX", "FILLER") or body[j].text in ("is",)
+            body[j].kind in ("REL", "DET", "AUX", "FILLER") or body[j].text in ("is", "as")
         ):
-            j -= 1
+            j -= 1  # 'X at the bottom', 'with X as the base'
         start = _shortest_description(body, j)
         if start is None:
             continue
@@ -198,7 +204,7 @@ def _ends(body: list[Token]) -> tuple[dict[str, Ref], list[Token]]:
             continue
         start -= 1
         _use(body[j + 1 : k + 1])
-        ends["bottom" if t.text in ("bottom", "base") else "top"] = ref
+        ends["bottom" if t.text in ("bottom", "base", "foundation") else "top"] = ref
         out = [u for u in out if u not in span and u not in body[j + 1 : k + 1]]
         if start >= 0 and body[start].text in ("with", "so", "so that"):
             body[start].used = True

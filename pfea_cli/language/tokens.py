@@ -225,8 +225,26 @@ def tokenize(text: str) -> list[Token]:
             "NAME", "CAT", "GEN"
         ) and k > 0 and out[k - 1].kind == "DET":  # fmt: skip
             out[k] = Token(t.text, "SUP", ("middle", "min"), t.index)
+    _bare_counts(out)
     out = _article_a(out)
     return out
+
+
+_COUNTED_WORDS = frozenset({"corners", "corner", "sides", "side", "edges", "edge", "points",
+                            "vertices", "legs", "holes"})  # fmt: skip
+_NOUN_KINDS = frozenset({"CAT", "NAME", "COLOR", "GEN", "SIZE", "SUP", "POS", "TAG", "SHAPE"})
+
+
+def _bare_counts(toks: list[Token]) -> None:
+    """'the one with four' (and no noun after it, nor one said before: see _elided_counts):
+    a count of nothing, which parsing asks about instead of reading it as 'four objects'."""
+    for k in range(1, len(toks)):
+        t, prev = toks[k], toks[k - 1]
+        nxt = toks[k + 1] if k + 1 < len(toks) else None
+        if t.kind == "QUANT" and isinstance(t.value, int) and prev.text in ("with", "has",
+                                                                            "having"):  # fmt: skip
+            if nxt is None or (nxt.text not in _COUNTED_WORDS and nxt.kind not in _NOUN_KINDS):
+                toks[k] = Token(t.text, "BARECOUNT", t.value, t.index)
 
 
 def _article_a(toks: list[Token]) -> list[Token]:

@@ -480,3 +480,33 @@ TOOLS4 = scene("hammer", "screwdriver", "wrench", "pliers", "box")
 )  # fmt: skip
 def test_long_everyday_instructions(text, obs, expected) -> None:
     assert sorted(moves(text, obs)) == sorted(expected)
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        # 'corners' after a number is what the block has, not an order (it asked 'four what?')
+        ("stack the block with 4 corners on the block with 6 corners",
+         [("stack_on", "square block", "hexagon block")]),
+        ("put the triangle on top of the square on top of the hexagon",
+         [("stack_on", "square block", "hexagon block"),
+          ("stack_on", "triangle block", "square block")]),
+        ("stack the hexagon, the pentagon and the square, in that order",
+         [("stack_on", "pentagon block", "hexagon block"),
+          ("stack_on", "square block", "pentagon block")]),
+    ],
+)  # fmt: skip
+def test_stacks_said_every_way(text, expected) -> None:
+    plan = RulesBrain().plan(text, MIXED)
+    assert [(s.skill, *s.args) for s in plan.steps] == expected, plan.message
+
+
+@pytest.mark.parametrize("word", ["base", "bottom", "foundation"])
+def test_as_the_base(word) -> None:
+    plan = RulesBrain().plan(f"stack the blocks with the triangle as the {word}", MIXED)
+    assert plan.steps and plan.steps[0].args[1] == "triangle block", plan.message
+
+
+def test_on_the_plate_on_the_left_is_one_place() -> None:
+    got = moves("put the apple on the plate on the left", PLATES)
+    assert got == [("apple", "red plate")] or got == [("apple", "white plate")]
