@@ -83,7 +83,7 @@ class Daemon:
         self._lock = threading.Lock()
         self._shutdown = threading.Event()
         self._busy = threading.Lock()
-        self.stop_requested = threading.Event()  # set by stops, cleared on accept (turns.py)
+        self.stop_requested = turns.StopFlag()  # set by stops, cleared on accept (turns.py)
         self._thinking = False
         self._acting = False
         self._worker: threading.Thread | None = None

@@ -124,17 +124,40 @@ def not_my_voice(d: Daemon, text: str, utt: Utterance, fired: float, after_end: 
     return rest if meaningful or d._is_stop(rest) else ""
 
 
+class StopFlag:
+    """Set by every stop (with when), cleared when a command is accepted."""
+
+    def __init__(self) -> None:
+        self._event = threading.Event()
+        self.at = 0.0
+
+    def set(self) -> None:
+        self.at = time.monotonic()
+        self._event.set()
+
+    def clear(self) -> None:
+        self._event.clear()
+
+    def is_set(self) -> bool:
+        return self._event.is_set()
+
+
+STARTING_S = 1.0
+"""A stop this soon after the handler started may have come before it cleared its own stop
+flag (the agent's run() does that first): it is applied again at the handler's first line."""
+
+
 def _stop_kept(d: Daemon) -> Callable[[str], None]:
     """The handler's report, which also re-applies a stop that arrived while the handler was
-    starting (its start clears the agent's stop flag): the first thing it says is its plan,
-    before any motion."""
-
-    first = [True]
+    starting: the first thing it says is its plan, before any motion. A later stop reached
+    the handler itself and is not sent twice."""
+    first, started = [True], time.monotonic()
 
     def report(line: str) -> None:
-        if first[0]:  # after its first line the handler's own stop flag holds every stop
+        if first[0]:
             first[0] = False
-            if d.stop_requested.is_set():
+            flag = d.stop_requested
+            if flag.is_set() and flag.at <= started + STARTING_S:
                 d.handler.stop()
         d.report(line)
 

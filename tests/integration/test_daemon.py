@@ -130,7 +130,9 @@ def test_failures_are_spoken_and_the_daemon_goes_on(tmp_path) -> None:
     finally:
         d.shutdown()
         runner.join(10.0)
-    # each stop reached the handler; one that lands as a command starts is re-applied (idempotent)
+    # each stop reached the handler; one within STARTING_S of a command's start is applied
+    # once more at its first line (daemon/turns.py: it may have come before the handler
+    # cleared its own flag), which is harmless
     assert 2 <= handler.stops <= 3
 
 

@@ -83,7 +83,7 @@ def test_pfea_stop_and_shutdown_over_the_socket_while_it_moves(tmp_path, pulse) 
         assert handler.started.wait(15.0)
         assert "acting" in cli(cfg_path, "status")
         assert "stop sent" in cli(cfg_path, "stop")
-        assert handler.stops == 1
+        assert 1 <= handler.stops <= 2  # a stop right after the start is applied again
         assert d.wait_idle(10.0) and d.record.results == [False]
         assert "shutting down" in cli(cfg_path, "shutdown")
         runner.join(15.0)
