@@ -18,7 +18,7 @@ from typer.testing import CliRunner
 from pfea_cli.cli.main import app
 
 ROOT = Path(__file__).resolve().parents[2]
-# Two tasks pfea must refuse (nothing moves): episodes of a second or so.
+# Two tasks pfea must refuse (nothing moves): short episodes.
 ARGS = [
     "bench",
     "--tasks",
@@ -26,13 +26,14 @@ ARGS = [
     "--only",
     "c01-005,c01-007",
     "--trials",
-    "4",
+    "10",
     "--agents",
     "pfea",
     "--workers",
     "1",
 ]
-TOTAL = 8
+TOTAL = 20
+"""Refusals take ~0.4 s each: 20 leave time to stop the run after 2 even on a fast machine."""
 KEPT = ("task", "trial", "seed", "success", "attempts", "message", "error")
 
 
