@@ -50,6 +50,8 @@ def _start_and_stop(out: Path, sig: int, after: int = 2) -> subprocess.Popen:
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
+        # as from a terminal: a test run started in the background inherits SIGINT ignored
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 600
     while _lines(out) < after and proc.poll() is None and time.monotonic() < deadline:
