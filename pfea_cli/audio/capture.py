@@ -23,6 +23,17 @@ from pfea_cli.messages import AudioChunk
 log = logging.getLogger(__name__)
 
 
+def abandon(stream: Any, what: str) -> None:
+    """Abort and close a PortAudio stream that died; a dead server makes closing fail too."""
+    if stream is None:
+        return
+    try:
+        stream.abort()
+        stream.close()
+    except Exception as exc:
+        log.debug("closing the dead %s stream: %s", what, exc)
+
+
 class AudioError(RuntimeError):
     """A device or file cannot be opened or read; the message says how to fix it."""
 
@@ -293,12 +304,7 @@ class MicSource:
 
     def _drop_stream(self) -> None:
         stream, self._stream = self._stream, None
-        if stream is not None:
-            try:
-                stream.abort()
-                stream.close()
-            except Exception as exc:  # a dead server makes closing fail too
-                log.debug("closing the dead input stream: %s", exc)
+        abandon(stream, "input")
 
     def close(self) -> None:
         if self._closed:

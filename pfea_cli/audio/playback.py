@@ -11,7 +11,13 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from pfea_cli.audio.capture import AudioError, device_arg, resample, sounddevice_module
+from pfea_cli.audio.capture import (
+    AudioError,
+    abandon,
+    device_arg,
+    resample,
+    sounddevice_module,
+)
 from pfea_cli.audio.echo import SteadyClock
 from pfea_cli.messages import AudioChunk
 
@@ -168,12 +174,7 @@ class SpeakerSink:
         stream, self._stream = self._stream, None
         with self._lock:
             self._buf = self._buf[:0]
-        if stream is not None:
-            try:
-                stream.abort()
-                stream.close()
-            except Exception as exc:  # a dead server makes closing fail too
-                log.debug("closing the dead output stream: %s", exc)
+        abandon(stream, "output")
         self._failed_at = self._lost_at = time.monotonic()
         self.on_state("lost", "the output device stalled")
         raise AudioError("the output device stalled; the sentence was dropped (reopening it)")

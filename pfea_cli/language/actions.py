@@ -4,6 +4,8 @@ in language/stacking.py."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from pfea_cli.language import keeping, refusals, stacking
 from pfea_cli.language.clauses import dest_index
 from pfea_cli.language.context import Context, Mention, use
@@ -112,8 +114,6 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     if isinstance(place, Place) and place.dest:
         order = read_order(toks)  # 'put the letters in the box in alphabetical order'
         if order is not None:
-            from dataclasses import replace
-
             place = replace(place, order=order)
     return _done(ctx, place)
 
@@ -173,8 +173,6 @@ def _repeat(toks: list[Token], at: int, ctx: Context) -> list[Action]:
 
 
 def _with_objects(action: Action, ref: Ref) -> Action:
-    from dataclasses import replace
-
     if isinstance(action, Keep):
         return Keep(ref, action.text)
     if isinstance(action, Place):
@@ -289,8 +287,6 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
     rel.used = True
     place = destination(objects, rel, toks[di + 1 :], ctx)
     if _by_colour(toks) and isinstance(place, Place) and place.dest:
-        from dataclasses import replace
-
         place = replace(place, dest=(place.dest[0].with_(match="same_color"),) + place.dest[1:])
     return place
 

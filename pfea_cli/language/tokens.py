@@ -86,7 +86,9 @@ def normalise(text: str) -> list[str]:
     return _elided_counts(words)
 
 
-_COUNTED_NOUNS = frozenset({"corners", "sides", "edges", "points", "corner", "side", "edge"})
+_COUNTED_NOUNS = frozenset({"corners", "corner", "sides", "side", "edges", "edge", "points",
+                            "vertices", "legs", "holes"})  # fmt: skip
+"""What a shape is counted by ('with three corners')."""
 _COUNT_WORDS = frozenset({"one", "two", "three", "four", "five", "six", "seven", "eight"})
 
 
@@ -100,7 +102,7 @@ def _elided_counts(words: list[str]) -> list[str]:
         if w in _COUNT_WORDS and prev in ("with", "has", "have", "having"):
             if nxt in _COUNTED_NOUNS:
                 noun = nxt if nxt.endswith("s") else nxt + "s"
-            elif noun and nxt not in ("of",) and not nxt.isalpha() or (noun and nxt in _ENDERS):
+            elif noun and (nxt in _ENDERS or not nxt.isalpha()):
                 out.append(noun if w != "one" else noun[:-1])
     return out
 
@@ -220,19 +222,26 @@ def tokenize(text: str) -> list[Token]:
     _same_place(out)
     _first_as_adverb(out)
     _heard_colours(out)
-    for k, t in enumerate(out[:-1]):  # 'the middle block', 'the centre one'
-        if t.kind == "LOC" and t.text in ("middle", "center") and out[k + 1].kind in (
-            "NAME", "CAT", "GEN"
-        ) and k > 0 and out[k - 1].kind == "DET":  # fmt: skip
-            out[k] = Token(t.text, "SUP", ("middle", "min"), t.index)
+    _middle_adjective(out)
     _bare_counts(out)
     out = _article_a(out)
     return out
 
 
-_COUNTED_WORDS = frozenset({"corners", "corner", "sides", "side", "edges", "edge", "points",
-                            "vertices", "legs", "holes"})  # fmt: skip
 _NOUN_KINDS = frozenset({"CAT", "NAME", "COLOR", "GEN", "SIZE", "SUP", "POS", "TAG", "SHAPE"})
+
+
+def _middle_adjective(toks: list[Token]) -> None:
+    """'the middle block', 'the center one': the middle one of them (agent/resolve.py)."""
+    for k in range(1, len(toks) - 1):
+        t = toks[k]
+        if (
+            t.kind == "LOC"
+            and t.text in ("middle", "center")
+            and toks[k - 1].kind == "DET"
+            and (toks[k + 1].kind in ("NAME", "CAT", "GEN"))
+        ):
+            toks[k] = Token(t.text, "SUP", ("middle", "min"), t.index)
 
 
 def _bare_counts(toks: list[Token]) -> None:
@@ -243,7 +252,7 @@ def _bare_counts(toks: list[Token]) -> None:
         nxt = toks[k + 1] if k + 1 < len(toks) else None
         if t.kind == "QUANT" and isinstance(t.value, int) and prev.text in ("with", "has",
                                                                             "having"):  # fmt: skip
-            if nxt is None or (nxt.text not in _COUNTED_WORDS and nxt.kind not in _NOUN_KINDS):
+            if nxt is None or (nxt.text not in _COUNTED_NOUNS and nxt.kind not in _NOUN_KINDS):
                 toks[k] = Token(t.text, "BARECOUNT", t.value, t.index)
 
 
