@@ -264,7 +264,8 @@ MATCH_WORDS = ("same", "match", "matching", "matches", "matched", "own", "corres
 MISMATCH_WORDS = ("different", "non matching", "nonmatching", "mismatched", "another",
                   "wrong", "other", "not matching", "doesn't match", "don't match",
                   "does not match", "do not match", "a different", "differently",
-                  "differently colored", "a differently colored", "unmatched")  # fmt: skip
+                  "differently colored", "a differently colored", "unmatched",
+                  "unmatching", "un matching", "mismatching")  # fmt: skip
 CHOICE_WORDS = ("whichever", "whichever is easier", "whichever you like", "either",
                 "doesn't matter which", "it doesn't matter which", "does not matter which",
                 "no matter which", "either one", "any of them", "either of them",
@@ -510,6 +511,7 @@ def lexicon() -> dict[str, Entry]:
                 prev = lex.get(form)
                 kinds = (prev.value if prev and prev.kind == "VERB" else ()) + (kind,)
                 lex[form] = Entry("VERB", kinds)
+    add(("matching", "matched"), "MATCH")  # 'in its matching bowl': not the verb 'match'
     for word, (qty, direction) in {**SIZE_ADJ}.items():
         lex[word] = Entry("SIZE", (qty, direction))
     for word, pos in POSITION_ADJ.items():

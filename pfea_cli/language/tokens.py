@@ -15,26 +15,9 @@ from typing import Any
 from rapidfuzz.distance import OSA
 
 from pfea_cli.language.lexicon import Entry, is_function, lexicon, max_phrase_words
+from pfea_cli.language.normalise import COUNTED_NOUNS, PUNCT, normalise
 
-SPELLING = {
-    "colour": "color", "colours": "colors", "coloured": "colored", "grey": "gray",
-    "organise": "organize", "organised": "organized", "centre": "center",
-    "favourite": "favorite", "metre": "meter", "neighbouring": "neighboring",
-    "tidy-up": "tidy up", "teh": "the", "hte": "the", "th": "the", "te": "the",
-    "plz": "please", "pls": "please", "thx": "thanks", "u": "you", "ur": "your",
-    "gimme": "give me", "wanna": "want to", "gonna": "going to", "lemme": "let me",
-    "that's": "that is", "it's": "it is", "they're": "they are", "there's": "there is",
-    "what's": "what is", "i'm": "i am", "you're": "you are", "we're": "we are",
-    "won't": "will not", "can't": "cannot", "cannot": "can not", "shouldn't": "should not",
-    "mustn't": "must not", "wouldn't": "would not", "couldn't": "could not",
-    "didn't": "did not", "don't": "don't", "doesn't": "doesn't", "isn't": "isn't",
-    "aren't": "aren't", "infront": "in front",
-}  # fmt: skip
-DIGITS = {"1": "one", "2": "two", "3": "three", "4": "four", "5": "five", "6": "six",
-          "7": "seven", "8": "eight"}  # fmt: skip
-PUNCT = {",": ",", ".": ".", "!": ".", "?": "?", ";": ".", ":": ",", "—": ",", "–": ","}
 SENTENCE_END = frozenset({".", "?"})
-_WORD = re.compile(r"[a-z0-9]+(?:'[a-z]+)?|[,.!?;:—–]")
 _CASED = re.compile(r"[A-Za-z0-9]+(?:'[A-Za-z]+)?|[,.!?;:—–]")
 
 
@@ -56,78 +39,6 @@ class Token:
 
     def is_(self, kind: str, *values: Any) -> bool:
         return self.kind == kind and (not values or self.value in values or self.text in values)
-
-
-def normalise(text: str) -> list[str]:
-    """Lower-case words with British spellings, contractions and digits made uniform."""
-    s = text.lower().replace("’", "'").replace("‘", "'").replace("`", "'")
-    s = s.replace("-", " ").replace("/", " ").replace("&", " and ")
-    s = re.sub(r"(\d)(st|nd|rd|th)\b", r"\1", s)
-    s = re.sub(r"\b(left|right)[ -]hand\b", r"\1", s)  # 'the left-hand side', 'right hand'
-    # 'to its left', 'on their right': to the left of it / them
-    s = re.sub(
-        r"\b(?:to|on|at) (its|their) (left|right)\b",
-        lambda m: f"to the {m.group(2)} of {'it' if m.group(1) == 'its' else 'them'}",
-        s,
-    )
-    # 'grab the banana and put that one on the plate': it
-    s = re.sub(
-        r"\b(?:that|this) one (?=(?:on|in|into|onto|next|beside|near|to|behind)\b)", "it ", s
-    )
-    # 'move the marker so it's / so that it is to the right of ...': the place it goes
-    s = re.sub(r"\bso (?:that )?(?:it's|it is|they're|they are|"
-               r"(?:it|they) (?:ends? up|sits?|stands?|lies|lie)) ", "", s)  # fmt: skip
-    words: list[str] = []
-    for w in _WORD.findall(s):
-        w = SPELLING.get(w, w)
-        w = DIGITS.get(w, w)
-        w = PUNCT.get(w, w)
-        words += w.split()
-    return _elided_counts(words)
-
-
-_COUNTED_NOUNS = frozenset({"corners", "corner", "sides", "side", "edges", "edge", "points",
-                            "vertices", "legs", "holes"})  # fmt: skip
-"""What a shape is counted by ('with three corners')."""
-_COUNT_WORDS = frozenset({"one", "two", "three", "four", "five", "six", "seven", "eight"})
-
-
-def _elided_counts(words: list[str]) -> list[str]:
-    """'the shape with three corners on the one with four': four corners (the noun said once)."""
-    noun, out = "", []
-    for k, w in enumerate(words):
-        out.append(w)
-        prev = words[k - 1] if k else ""
-        nxt = words[k + 1] if k + 1 < len(words) else ""
-        if w in _COUNT_WORDS and prev in ("with", "has", "have", "having"):
-            if nxt in _COUNTED_NOUNS:
-                noun = nxt if nxt.endswith("s") else nxt + "s"
-            elif noun and (nxt in _ENDERS or not nxt.isalpha()):
-                out.append(noun if w != "one" else noun[:-1])
-    return out
-
-
-_ENDERS = frozenset(
-    {
-        "",
-        "on",
-        "in",
-        "into",
-        "onto",
-        "and",
-        "then",
-        "next",
-        "to",
-        "at",
-        "is",
-        "please",
-        "beside",
-        "under",
-        "below",
-        "above",
-        "behind",
-    }
-)
 
 
 _TYPO_KINDS = frozenset({"NAME", "CAT", "TAG", "VERB", "REL", "COLOR", "SUP", "ORDER"})
@@ -252,7 +163,7 @@ def _bare_counts(toks: list[Token]) -> None:
         nxt = toks[k + 1] if k + 1 < len(toks) else None
         if t.kind == "QUANT" and isinstance(t.value, int) and prev.text in ("with", "has",
                                                                             "having"):  # fmt: skip
-            if nxt is None or (nxt.text not in _COUNTED_NOUNS and nxt.kind not in _NOUN_KINDS):
+            if nxt is None or (nxt.text not in COUNTED_NOUNS and nxt.kind not in _NOUN_KINDS):
                 toks[k] = Token(t.text, "BARECOUNT", t.value, t.index)
 
 

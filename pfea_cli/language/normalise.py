@@ -1,0 +1,151 @@
+"""Instruction text -> normalised words: lower case, British spellings, contractions (also typed
+without the apostrophe), digits, and the phrasings the grammar reads in another form ('so its
+behind', '..., which goes in', 'one per bowl', 'the letters of my initials', recognition slips
+such as 'Sack the blocks')."""
+
+from __future__ import annotations
+
+import re
+
+SPELLING = {
+    "colour": "color", "colours": "colors", "coloured": "colored", "grey": "gray",
+    "organise": "organize", "organised": "organized", "centre": "center",
+    "favourite": "favorite", "metre": "meter", "neighbouring": "neighboring",
+    "tidy-up": "tidy up", "teh": "the", "hte": "the", "th": "the", "te": "the",
+    "plz": "please", "pls": "please", "thx": "thanks", "u": "you", "ur": "your",
+    "gimme": "give me", "wanna": "want to", "gonna": "going to", "lemme": "let me",
+    "that's": "that is", "it's": "it is", "they're": "they are", "there's": "there is",
+    "what's": "what is", "i'm": "i am", "you're": "you are", "we're": "we are",
+    "won't": "will not", "can't": "cannot", "cannot": "can not", "shouldn't": "should not",
+    "mustn't": "must not", "wouldn't": "would not", "couldn't": "could not",
+    "didn't": "did not", "don't": "don't", "doesn't": "doesn't", "isn't": "isn't",
+    "aren't": "aren't", "infront": "in front",
+    # typed without the apostrophe
+    "thats": "that is", "whats": "what is", "theyre": "they are", "youre": "you are",
+    "dont": "don't", "doesnt": "doesn't", "isnt": "isn't", "arent": "aren't",
+    "didnt": "did not", "cant": "can not", "wont": "will not", "shouldnt": "should not",
+    "mustnt": "must not", "wouldnt": "would not", "couldnt": "could not",
+}  # fmt: skip
+DIGITS = {"1": "one", "2": "two", "3": "three", "4": "four", "5": "five", "6": "six",
+          "7": "seven", "8": "eight"}  # fmt: skip
+PUNCT = {",": ",", ".": ".", "!": ".", "?": "?", ";": ".", ":": ",", "—": ",", "–": ","}
+_WORD = re.compile(r"[a-z0-9]+(?:'[a-z]+)?|[,.!?;:—–]")
+
+
+def normalise(text: str) -> list[str]:
+    """Lower-case words with British spellings, contractions and digits made uniform."""
+    s = text.lower().replace("’", "'").replace("‘", "'").replace("`", "'")
+    s = s.replace("-", " ").replace("/", " ").replace("&", " and ")
+    s = re.sub(r"(\d)(st|nd|rd|th)\b", r"\1", s)
+    s = re.sub(r"\b(left|right)[ -]hand\b", r"\1", s)  # 'the left-hand side', 'right hand'
+    # 'to its left', 'on their right': to the left of it / them
+    s = re.sub(
+        r"\b(?:to|on|at) (its|their) (left|right)\b",
+        lambda m: f"to the {m.group(2)} of {'it' if m.group(1) == 'its' else 'them'}",
+        s,
+    )
+    s = _misheard(s)
+    # 'the largest at the bottom working up to the smallest': the smallest on top
+    s = re.sub(r",? (?:working|going|building|moving|and so on|all the way)(?: all the way)? up to "
+               r"(the \w+(?: one)?)\b", r" and \1 on top", s)  # fmt: skip
+    # 'the green block at the base of a tower': at the bottom
+    s = re.sub(r"\bat the (?:base|bottom|foot) of (?:a|the|one) (?:little |single )?"
+               r"(?:tower|stack|pile)\b", "at the bottom", s)  # fmt: skip
+    # '... and leave them as two little towers': how the stacks end up, said again
+    s = re.sub(r"[,.]? ?(?:and )?leave (?:them|it|those) (?:as|like|in) (?:two|2|three|separate)"
+               r"(?: little| small| separate)? (?:towers|stacks|piles)\b", "", s)  # fmt: skip
+    # 'one block per bowl', 'two per plate': one in each bowl
+    s = re.sub(r"\b(one|two|three|1|2|3) (?:\w+ )?per\b", r"\1 in each", s)
+    # 'the thing on the left end': on the far left
+    s = re.sub(r"\b(?:on|at) the (?:far |very )?(left|right)(?: hand)? end\b", r"on the far \1", s)
+    # 'the letters of my initials, f and p': the letters f and p
+    s = re.sub(r"\b(?:the ones |the letters )?(?:of|from|in) my (?:initials|name)\b,?", r"", s)
+    # ', nothing else moves', 'and nothing else should be moved': nothing else
+    s = re.sub(r"\bnothing else (?:should |will |must |can |may |is to |gets? |is |be )*"
+               r"(?:moves?|moved|changes?|goes anywhere|touched)\b", "nothing else", s)  # fmt: skip
+    # '..., that one you leave alone': leave that one alone
+    s = re.sub(r"\b(that one|this one|those|that|it|them) you (?:can |should |just )?"
+               r"(leave|keep|don't touch|do not touch)\b", r"\2 \1", s)  # fmt: skip
+    # '... except the green block, which goes in the blue bowl': put it in the blue bowl
+    s = re.sub(r"(,|;|\.) ?(?:which|that|and that) (?:one )?(?:goes|go|should go|needs to go|"
+               r"belongs|can go|has to go)\b", r"\1 put it", s)  # fmt: skip
+    # 'leave that one alone', '..., not that one.': it
+    s = re.sub(r"\b(?:that|this) one\b(?=\s*(?:alone|where|too|as well|$|[,.;!?]))", "it", s)
+    # 'so its behind the box' (typed without the apostrophe): it is
+    s = re.sub(r"\bits (?=(?:behind|in|inside|on|next|beside|near|left|right|between|under)\b)",
+               "it is ", s)  # fmt: skip
+    # 'grab the banana and put that one on the plate': it
+    s = re.sub(
+        r"\b(?:that|this) one (?=(?:on|in|into|onto|next|beside|near|to|behind)\b)", "it ", s
+    )
+    # 'move the marker so it's / so that it is to the right of ...': the place it goes
+    s = re.sub(r"\bso (?:that )?(?:it's|it is|they're|they are|"
+               r"(?:it|they) (?:ends? up|sits?|stands?|lies|lie)) ", "", s)  # fmt: skip
+    words: list[str] = []
+    for w in _WORD.findall(s):
+        w = SPELLING.get(w, w)
+        w = DIGITS.get(w, w)
+        w = PUNCT.get(w, w)
+        words += w.split()
+    return _elided_counts(words)
+
+
+_HEARD_VERB = {"sack": "stack", "tack": "stack", "stap": "stack", "stuck": "stack",
+               "up": "put", "pot": "put", "but": "put"}  # fmt: skip
+"""What a recogniser makes of a command's first word ('Sack the letter blocks', 'Up the
+apple on the plate'): read as the verb when an object follows."""
+
+
+def _misheard(s: str) -> str:
+    """Recognition slips in the words around the objects, which no object name corrects."""
+    s = re.sub(r"^(\w+)(?= (?:the|all|each|every|a)\b)",
+               lambda m: _HEARD_VERB.get(m.group(1), m.group(1)), s)  # fmt: skip
+    # 'stack them and / an alphabetical order': in
+    s = re.sub(r"\b(?:and|an|on|at) (ascending|descending|alphabetical|reverse) order\b",
+               r"in \1 order", s)  # fmt: skip
+    # 'place summer fruits into the white plate': some of the fruits
+    return re.sub(r"\bsummer (?=fruits?|things|blocks|items|tools|snacks)", "some of the ", s)
+
+
+COUNTED_NOUNS = frozenset({"corners", "corner", "sides", "side", "edges", "edge", "points",
+                            "vertices", "legs", "holes"})  # fmt: skip
+"""What a shape is counted by ('with three corners')."""
+_COUNT_WORDS = frozenset({"one", "two", "three", "four", "five", "six", "seven", "eight"})
+
+
+def _elided_counts(words: list[str]) -> list[str]:
+    """'the shape with three corners on the one with four': four corners (the noun said once)."""
+    noun, out = "", []
+    for k, w in enumerate(words):
+        out.append(w)
+        prev = words[k - 1] if k else ""
+        nxt = words[k + 1] if k + 1 < len(words) else ""
+        if w in _COUNT_WORDS and prev in ("with", "has", "have", "having"):
+            if nxt in COUNTED_NOUNS:
+                noun = nxt if nxt.endswith("s") else nxt + "s"
+            elif noun and (nxt in _ENDERS or not nxt.isalpha()):
+                out.append(noun if w != "one" else noun[:-1])
+    return out
+
+
+_ENDERS = frozenset(
+    {
+        "",
+        "on",
+        "in",
+        "into",
+        "onto",
+        "and",
+        "then",
+        "next",
+        "to",
+        "at",
+        "is",
+        "please",
+        "beside",
+        "under",
+        "below",
+        "above",
+        "behind",
+    }
+)
