@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from pfea_cli.language import keeping, refusals, stacking
-from pfea_cli.language.clauses import dest_index
+from pfea_cli.language.clauses import IN_IT, dest_index
 from pfea_cli.language.context import Context, Mention, use
 from pfea_cli.language.destinations import destination, pile_top, side_of_table
 from pfea_cli.language.frames import Action, Keep, LineUp, Pick, Place, Ref, Stack, Unclear
@@ -89,10 +89,7 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     keep = keeping.negated_keep(toks) or keeping.stays(toks)
     if keep is not None:
         if keep.objects.pronoun:  # 'everything except the blocks, don't touch them'
-            last = ctx.objects
-            said = Ref(words="them", names=tuple(n for x in last.exclude for n in x.names),
-                       categories=tuple(c for x in last.exclude for c in x.categories),
-                       plural=True) if last is not None and last.exclude else last  # fmt: skip
+            said = _kept_back(ctx.objects)
             if said is None:
                 raise Unclear("Which objects do you mean by 'them'?", slot="them")
             keep = Keep(said, keep.text, keep.negated)
@@ -105,7 +102,10 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
         return _verbless(toks, ctx)
     verb.used = True
     if verb.text in ("leave", "keep") and keeping.keeps(toks):
-        return _done(ctx, keeping.keep(toks, verb))
+        kept = keeping.keep(toks, verb)
+        if kept.objects.pronoun and ctx.objects is not None and ctx.objects.exclude:
+            kept = Keep(_kept_back(ctx.objects) or kept.objects, kept.text)  # '... but the blue
+        return _done(ctx, kept)  # one, leave that one alone': the exception
     if stacking.is_stack_verb(verb, toks) or any(t.text in _PILED for t in toks):
         return _done(ctx, stacking.parse_stack(toks, verb, ctx.objects))
     if stacking.is_line_verb(verb, toks):
@@ -216,7 +216,7 @@ def _verbless(toks: list[Token], ctx: Context) -> list[Action]:
     after its subject is read in _place), or a bare mention ('the clip and the eraser, ...')."""
     refusals.unknown_verb(toks)
     di = dest_index(toks)
-    if di is not None or (toks and toks[-1].text in _IN_IT):  # '..., and the triangle on it'
+    if di is not None or (toks and toks[-1].text in IN_IT):  # '..., and the triangle on it'
         if ctx.verb_kind == "stack":
             return _done(ctx, stacking.parse_stack(toks, None, ctx.objects))
         return _done(ctx, _place(toks, None, ctx))
@@ -263,7 +263,7 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
         if di is None:
             return Place(objects, "in", (), tidy=True, text=" ".join(t.text for t in toks))
     else:
-        ends_in_it = di is None and obj_toks and obj_toks[-1].text in _IN_IT
+        ends_in_it = di is None and obj_toks and obj_toks[-1].text in IN_IT
         inside = obj_toks[-1] if ends_in_it else None
         obj_toks = obj_toks[:-1] if inside is not None else obj_toks
         obj_toks, alternatives = _alternative_dest(obj_toks, di, toks)
@@ -292,7 +292,6 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
 
 
 _FIRST = frozenset({"first", "firstly", "first of all", "to start", "to begin with", "start with"})
-_IN_IT = frozenset({"in it", "on it", "in them", "on them", "into it", "onto it"})
 
 
 def _by_colour(toks: list[Token]) -> bool:
@@ -357,6 +356,17 @@ def _objects(obj_toks: list[Token], ctx: Context, verb: Token | None) -> Ref:
     return ref
 
 
+def _kept_back(last: Ref | None) -> Ref | None:
+    """What 'them' / 'it' in a leave-alone after an exception means: the exception."""
+    if last is None or not last.exclude:
+        return last
+    if len(last.exclude) == 1:
+        return last.exclude[0]  # 'every block but the blue one, leave that one alone'
+    return Ref(words="them", names=tuple(n for x in last.exclude for n in x.names),
+               categories=tuple(c for x in last.exclude for c in x.categories),
+               plural=True)  # fmt: skip
+
+
 def _antecedent(ref: Ref, ctx: Context) -> Ref:
     for m in reversed(ctx.mentions):
         if not m.taken:
@@ -364,7 +374,10 @@ def _antecedent(ref: Ref, ctx: Context) -> Ref:
             return m.ref
     if ctx.objects is None:
         raise Unclear("Which object do you mean by 'it'?", slot="it")
-    return ctx.objects
+    said = ctx.objects
+    if not ref.plural and said.plural and len(said.exclude) == 1 and not said.exclude[0].plural:
+        return said.exclude[0]  # 'all the blocks except the green one, and put it in the bowl'
+    return said
 
 
 _FETCH = frozenset({"get", "fetch", "bring", "take", "grab", "hold", "lift", "getting"})

@@ -44,11 +44,16 @@ class Piece:
 
     @property
     def has_dest(self) -> bool:
-        return dest_index(self.tokens) is not None
+        ends_in_it = bool(self.tokens) and self.tokens[-1].text in IN_IT  # '... in it'
+        return ends_in_it or dest_index(self.tokens) is not None
 
     @property
     def bare(self) -> bool:
         return self.verb is None and not self.has_dest
+
+
+IN_IT = frozenset({"in it", "on it", "in them", "on them", "into it", "onto it"})
+"""A destination said as a pronoun ('the fruit nearest the plate on it')."""
 
 
 def _per_each(toks: list[Token], k: int) -> bool:
@@ -110,6 +115,9 @@ def pieces(sentence: list[Token]) -> list[Piece]:
     out = [Piece([])]
     for k, t in enumerate(sentence):
         sep = _separator(t, sentence[k + 1] if k + 1 < len(sentence) else None)
+        if not sep and _run_on(sentence, k, out[-1].tokens):
+            out.append(Piece([t], "and"))  # 'grab the spanner put it in the box'
+            continue
         if sep == "without" and out[-1].tokens:  # the word stays: it is the negation
             out.append(Piece([t], "and"))
         elif sep and out[-1].tokens:
@@ -123,6 +131,21 @@ def pieces(sentence: list[Token]) -> list[Piece]:
     return [
         p for p in out if any((not t.function or t.kind == "CORR") and not t.used for t in p.tokens)
     ]
+
+
+_NOUNS = frozenset({"NAME", "CAT", "LETTER"})
+_OBJECT_START = frozenset({"DET", "NAME", "CAT", "LETTER", "QUANT"})
+
+
+def _run_on(sentence: list[Token], k: int, piece: list[Token]) -> bool:
+    """A second command verb right after the first one's object, with no 'and' between
+    ('grab the spanner put it in the box')."""
+    t = sentence[k]
+    if t.kind != "VERB" or k == 0 or k + 1 >= len(sentence):
+        return False
+    prev, nxt = sentence[k - 1], sentence[k + 1]
+    opens = nxt.kind in _OBJECT_START or nxt.text in ("it", "them", "that", "those")
+    return prev.kind in _NOUNS and opens and any(u.kind == "VERB" for u in piece)
 
 
 def _separator(t: Token, nxt: Token | None = None) -> str:

@@ -106,6 +106,8 @@ def _joins(p: Piece, prev: Piece, prev_tokens: list[Token]) -> bool:
     stay = any(t.kind == "KEEPV" and t.value == "stay" for t in p.tokens)
     if stay and p.sep == "and" and prev.bare and not prev.any_verb:
         return True  # 'the cup | and the banana stay where they are': one subject
+    if _only_order(p):
+        return True  # 'stack the letters, in alphabetical order': how, not a new command
     if p.verb is not None or any(t.kind == "KEEPV" for t in p.tokens):
         return False
     if p.any_verb:  # 'the sponge and the soap put away in the box': the subject goes on
@@ -129,6 +131,13 @@ def _joins(p: Piece, prev: Piece, prev_tokens: list[Token]) -> bool:
     if _in_exception(prev_tokens) or (not p.has_dest and _in_correction(prev_tokens)):
         return True  # '... except for the banana and the apple', ', I mean the lemon and the pear'
     return not prev.has_dest or actions.is_keep_clause(prev_tokens)
+
+
+def _only_order(p: Piece) -> bool:
+    said = [t for t in p.tokens if t.kind not in ("PUNCT", "DET", "FILLER")]
+    return any(t.kind == "ORDER" for t in said) and all(
+        t.kind in ("ORDER", "REL") or t.text == "order" for t in said
+    )
 
 
 def _in_correction(toks: list[Token]) -> bool:

@@ -26,12 +26,18 @@ def _use(toks: list[Token]) -> None:
 _STACK_NOUN_TEXT = frozenset({"tower", "stack", "pile", "column", "heap", "pyramid"})
 
 
+_STACK_ADJ = frozenset({"little", "small", "big", "tall", "high", "neat", "nice", "single"})
+
+
 def _stack_noun(toks: list[Token], k: int) -> bool:
-    """'a tower', 'a stack of three blocks' (the noun, after an article)."""
+    """'a tower', 'a stack of three blocks', 'a little tower' (the noun, after an article)."""
     t = toks[k]
-    return t.kind == "STACKNOUN" or (
-        t.text in _STACK_NOUN_TEXT and k > 0 and toks[k - 1].kind == "DET"
-    )
+    if t.kind == "STACKNOUN":
+        return True
+    j = k - 1
+    while j >= 0 and toks[j].text in _STACK_ADJ:
+        j -= 1
+    return t.text in _STACK_NOUN_TEXT and j >= 0 and toks[j].kind == "DET"
 
 
 def _into_stack(toks: list[Token]) -> int | None:
@@ -108,6 +114,9 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
     obj_toks = body[:di] if di is not None else body
     objects = parse_ref(obj_toks) if obj_toks else None
     if objects is not None and objects.pronoun:
+        if previous is None and not objects.plural:  # 'stack it on the square', nothing said
+            # before: not all of them ('stack them' points at what is on the table)
+            raise Unclear(f"Which object do you mean by '{objects.words}'?", slot=objects.words)
         objects = previous
     said = [t for t in toks if t.text in _AS_LISTED]
     if said and objects is not None and len(objects.names) >= 2 and not seq:
@@ -119,6 +128,8 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
         base = parse_ref(base_toks, pronouns=False)
         if base is not None and base.rest and not base.categories:
             base = None  # 'stack every block on top of the others': on each other
+    if objects is None and not seq and "bottom" in ends and "top" in ends:
+        seq = (ends["bottom"], ends["top"])  # 'a tower with the bar at the bottom, X on top'
     if objects is None and not seq:
         objects = Ref(words="blocks", categories=("block", "letter"), plural=True)
     if objects is not None and not objects.plural and base is not None and not seq:
@@ -176,7 +187,9 @@ def _drop_material(body: list[Token]) -> list[Token]:
                             or rest[0].kind == "DET"):  # fmt: skip
                 rest[0].used = True
                 rest = rest[1:]
-            return [u for u in body[:k] if u.kind != "DET"] + rest
+            before = [u for u in body[:k] if u.kind != "DET" and u.text not in _STACK_ADJ]
+            _use([u for u in body[:k] if u.text in _STACK_ADJ])
+            return before + rest
     return body
 
 
@@ -196,6 +209,8 @@ def _ends(body: list[Token]) -> tuple[dict[str, Ref], list[Token]]:
         start = _shortest_description(body, j)
         if start is None:
             continue
+        while start > 0 and body[j].text in ("one", "ones") and _modifies(body[start - 1]):
+            start -= 1  # 'with the red one on top': 'red one', not 'one'
         while start > 0 and body[start - 1].kind in ("DET", "QUANT"):
             start -= 1
         span = body[start : j + 1]
@@ -223,6 +238,10 @@ def _shortest_description(body: list[Token], j: int) -> int | None:
         if ref is not None and not (ref.superlative is None and _opens_superlative(body, start)):
             return start
     return None
+
+
+def _modifies(t: Token) -> bool:
+    return t.kind in ("COLOR", "SUP", "SIZE", "SHAPE", "LETTER") and not t.used
 
 
 def _opens_superlative(body: list[Token], start: int) -> bool:
