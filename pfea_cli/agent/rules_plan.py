@@ -109,9 +109,10 @@ def _place(p: Place, scene: Scene, draft: Draft) -> None:
         return _take_out(p, scene, draft)
     spread = p.spread or p.per_dest is not None
     ref = p.objects.with_(plural=True, count=None) if p.per_dest is not None else p.objects
-    objs = [o for o in resolve(ref, scene) if o.name not in draft.moved or p.objects.names]
+    said = resolve(ref, scene)
+    objs = [o for o in said if o.name not in draft.moved or p.objects.names]
     if not objs:
-        return  # 'clear the table, everything goes into the box': said twice, done once
+        return _said_twice(p, said, scene, draft)
     if p.order is not None:  # the moves one by one in the order said
         key, direction = p.order
         objs = sorted(objs, key=measure("letter" if key == "auto" else key, scene),
@@ -135,6 +136,31 @@ def _place(p: Place, scene: Scene, draft: Draft) -> None:
     if not dest.is_container:
         return _onto(objs, dest, draft)
     _into(objs, dest, draft)
+
+
+def _said_twice(p: Place, said: list[ObjectView], scene: Scene, draft: Draft) -> None:
+    """'clear the table, everything goes into the box': said twice, done once. Another place
+    for things placed already ('the fruit on the plate, and put them next to the cup') is
+    asked about: never dropped."""
+    if not p.dest:
+        return
+    try:
+        where = {v.label for v in resolve(p.dest[0].with_(plural=True), scene,
+                                          list(scene.obs.objects))}  # fmt: skip
+    except Refusal:
+        where = set()
+    for o in said:
+        before = [s for s in draft.steps if s.args and s.args[0] == o.label and len(s.args) > 1]
+        if not before:
+            continue
+        last = before[-1]
+        if last.args[1] in where and (p.relation in SIDE) == (last.skill == "put_near"):
+            continue
+        rel = _side_words(p.relation) if p.relation in SIDE else LOCATION_WORDS.get(p.relation)
+        first = last.text.rstrip(".").split(f"the {o.label} ", 1)[-1]
+        raise Refusal(f"you asked me to put {the(said)} in two places ({first}, and {rel} "
+                      f"{p.dest[0].words}); where should "
+                      f"{'it' if len(said) == 1 else 'they'} end up?", asks=True)  # fmt: skip
 
 
 def _is_choice(p: Place) -> bool:
