@@ -62,9 +62,28 @@ def is_in(obj: ObjectView, container: ObjectView) -> bool:
     if not inside(obj.position[:2], footprint(container)):
         return False
     if container.category in WALLED:
-        # Inside the walls, not lying across the rim (a wrench on a box's edge is not in it).
-        return obj.aabb_min[2] < container.top_z - RIM_M
+        # Inside the walls, not lying across the rim (a wrench on a box's edge is not in it)
+        # nor leaning out over it (a screwdriver propped on the wall, half outside).
+        return (
+            obj.aabb_min[2] < container.top_z - RIM_M
+            and _share_within(obj, container) >= WITHIN_SHARE
+        )
     return obj.aabb_min[2] <= container.top_z + IN_Z_ABOVE_M
+
+
+WITHIN_SHARE = 0.75
+"""How much of an object's xy extent must lie within a walled container's for it to be in."""
+
+
+def _share_within(obj: ObjectView, container: ObjectView) -> float:
+    """The share of the object's xy bounding box inside the container's (both axis-aligned, so
+    a tool lying diagonally in a turned box still counts whole)."""
+    (ox0, oy0, _), (ox1, oy1, _) = obj.aabb_min, obj.aabb_max
+    (cx0, cy0, _), (cx1, cy1, _) = container.aabb_min, container.aabb_max
+    w = max(0.0, min(ox1, cx1) - max(ox0, cx0))
+    h = max(0.0, min(oy1, cy1) - max(oy0, cy0))
+    area = max(ox1 - ox0, 1e-4) * max(oy1 - oy0, 1e-4)
+    return min(1.0, max(w, 0.0) * max(h, 0.0) / area) if area > 0 else 1.0
 
 
 def is_on(obj: ObjectView, base: ObjectView) -> bool:
