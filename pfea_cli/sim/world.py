@@ -89,6 +89,7 @@ class World:
         """The line a viewer or video shows: what the agent is doing now."""
         self.arm = SimArm(self.cid, cfg.arm, cfg.sim, self.step)
         self.arm.reset_home()
+        self._bolt_down()
         self.camera = CameraModel.from_settings(cfg.camera)
         self.bodies: dict[str, int] = {}
         self.entries: dict[str, Entry] = {}
@@ -104,6 +105,14 @@ class World:
                 self.close()
                 raise
             self.views.append(self.viewer)
+
+    def _bolt_down(self) -> None:
+        """The arm is bolted to the table: its base sunk in the table top is no contact to solve
+        (it was a few permanent contacts in every physics step)."""
+        for link in range(-1, p.getNumJoints(self.arm.body, physicsClientId=self.cid)):
+            if p.getAABB(self.arm.body, link, physicsClientId=self.cid)[0][2] < 0.0:
+                p.setCollisionFilterPair(self.arm.body, self.table, link, -1, 0,
+                                         physicsClientId=self.cid)  # fmt: skip
 
     # --- lifecycle ---
 
