@@ -14,7 +14,15 @@ import numpy as np
 from pfea_cli.audio.echo import open_canceller
 from pfea_cli.audio.endpoint import Event
 from pfea_cli.daemon.hearing import Guess
-from pfea_cli.language.dialog import FILLER, FIXED_PHRASES, NO, YES, own_words, words
+from pfea_cli.language.dialog import (
+    FILLER,
+    FIXED_PHRASES,
+    NO,
+    YES,
+    own_words,
+    stop_over_speech,
+    words,
+)
 from pfea_cli.messages import AudioChunk, Transcript, Utterance
 from pfea_cli.speech import gate
 
@@ -303,7 +311,10 @@ def stop_heard(d: Daemon, text: str) -> bool:
         return True
     now = time.monotonic()
     said = d.speech.played_between(now - 4.0, now)
-    return bool(said) and d._is_stop(own_words(text, said, strict=True))
+    if not said:
+        return False
+    left = own_words(text, said, strict=True)
+    return d._is_stop(left) or stop_over_speech(left, said, d.cfg.daemon.stop_words)
 
 
 SPOT_WINDOW_S = 1.5

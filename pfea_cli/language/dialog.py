@@ -9,6 +9,8 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 
+from rapidfuzz.distance import Levenshtein
+
 FILLER = frozenset(
     {
         "now",
@@ -48,6 +50,18 @@ def is_stop(text: str, stop_words: Sequence[str]) -> bool:
     ws = words(text)
     stops = set(stop_words)
     return bool(ws) and any(w in stops for w in ws) and all(w in stops or w in FILLER for w in ws)
+
+
+def stop_over_speech(left: str, said: Sequence[str], stop_words: Sequence[str]) -> bool:
+    """Barge-in: a stop word in what was heard while pfea spoke (`left`: with pfea's own words
+    taken out), when pfea itself said no such word or one that sounds like it ('step', 'top'):
+    the echo's leftovers around it ('Playing stop.') do not hide it."""
+    ws = words(left)
+    stops = set(stop_words)
+    if not ws or len(ws) > 4 or not any(w in stops for w in ws):
+        return False
+    mine = set(words(" ".join(said)))
+    return not any(Levenshtein.distance(w, s) <= 1 for w in mine for s in stops)
 
 
 def read_answer(text: str | None) -> tuple[str, str]:

@@ -14,7 +14,7 @@ from pfea_cli.audio.endpoint import Endpointer
 from pfea_cli.config import AsrSettings, AudioSettings
 from pfea_cli.daemon.hearing import Hearing, key_of
 from pfea_cli.daemon.replies import Replies
-from pfea_cli.language.dialog import acknowledge, own_words
+from pfea_cli.language.dialog import acknowledge, own_words, stop_over_speech
 from pfea_cli.messages import AudioChunk, Said, Transcript
 from pfea_cli.speech import gate
 from pfea_cli.speech.whisper import cut_repeats
@@ -190,3 +190,18 @@ def test_speech_queue_threads_that_die_are_restarted() -> None:
     q.say("three")
     assert played.wait(2.0)
     q.close(1.0)
+
+
+def test_a_stop_among_the_echos_leftovers_is_heard_unless_pfea_said_one() -> None:
+    stops = ("stop", "halt", "freeze")
+    plan = ["Plan: 1) Put the apple on the plate. 2) Put the banana on the plate."]
+    # what Whisper made of 'Stop!' over pfea's voice, once pfea's own words are out
+    assert stop_over_speech(own_words("Playing stop.", plan, strict=True), plan, stops)
+    assert stop_over_speech(own_words("Plan, stop it, you have", plan, strict=True), plan, stops)
+    # pfea said 'step' (or 'stop') itself: its own echo may be what was heard
+    said = ["Step 1 of 3: Placed the apple on the plate."]
+    assert not stop_over_speech("playing stop", said, stops)
+    assert not stop_over_speech("say stop at any time", ["Say stop at any time."], stops)
+    # a long leftover is somebody talking, not a barge-in 'stop'
+    assert not stop_over_speech("stop putting the pear on the cup now please", plan, stops)
+    assert not stop_over_speech("put the banana away", plan, stops)
