@@ -1,0 +1,92 @@
+"""Everyday constructions the rules brain reads (each a kind of sentence, not one sentence):
+contractions typed without the apostrophe, towers described by their ends, 'matching' as an
+adjective, an exception that is then placed ('..., which goes in ...'), a leave-alone that
+points back at the exception, two verbs without 'and', and things sent to two places (asked
+about, never dropped)."""
+
+from __future__ import annotations
+
+import pytest
+
+from pfea_cli.agent.rules import RulesBrain
+from pfea_cli.knowledge.geometry import is_in
+from pfea_cli.messages import ObjectView
+from tests.unit.test_rules_understanding import (
+    BLOCKS,
+    CORNERS,
+    FRUIT,
+    PLATES,
+    SNACKS,
+    TOOLS,
+    moves,
+)
+
+
+@pytest.mark.parametrize(
+    "text, obs, expected",
+    [
+        ("put the red fruits on the plate that isnt red", PLATES,
+         {("apple", "white plate"), ("strawberry", "white plate")}),
+        ("put each block in its matching bowl", BLOCKS,
+         {("red block", "red bowl"), ("green block", "green bowl"), ("blue block", "blue bowl")}),
+        ("put the blocks in their matching bowls", BLOCKS,
+         {("red block", "red bowl"), ("green block", "green bowl"), ("blue block", "blue bowl")}),
+        ("Put all the blocks in the green bowl, except the green block, which goes in the blue "
+         "bowl.", BLOCKS,
+         {("red block", "green bowl"), ("blue block", "green bowl"),
+          ("green block", "blue bowl")}),
+        ("Put all the blocks in the green bowl except the green block, and put it in the blue "
+         "bowl", BLOCKS,
+         {("red block", "green bowl"), ("blue block", "green bowl"),
+          ("green block", "blue bowl")}),
+        ("every block goes in its matching bowl except the blue one, that one you leave alone",
+         BLOCKS, {("red block", "red bowl"), ("green block", "green bowl")}),
+        ("grab the wrench put it in the box", TOOLS, {("wrench", "box")}),
+        ("take the apple put it on the plate then take the pear put it on the plate", FRUIT,
+         {("apple", "plate"), ("pear", "plate")}),
+        ("put the snack closest to the gum in the box, nothing else moves", SNACKS,
+         {("cookie", "box")}),
+    ],
+)  # fmt: skip
+def test_everyday_phrasings_move_what_was_said(text, obs, expected) -> None:
+    assert set(moves(text, obs)) == expected
+
+
+def test_a_tower_described_by_its_ends() -> None:
+    steps = moves("build a little tower with the chocolate bar at the bottom and the cookie on top",
+                  SNACKS)  # fmt: skip
+    assert steps == [("cookie", "chocolate bar")]
+    # 'the red one on top': 'red one', not any one; the square block (red) goes up last
+    steps = moves("build a tower from the blocks with the red one on top", CORNERS)
+    assert steps[-1][0] == "square block" and len(steps) == 3
+
+
+def test_one_per_destination_spreads_them() -> None:
+    steps = moves("put each block in a bowl of a different colour, one block per bowl", BLOCKS)
+    assert len({dest for _, dest in steps}) == 3
+    assert all(obj.split()[0] != dest.split()[0] for obj, dest in steps)
+
+
+def test_the_same_things_sent_to_two_places_are_asked_about() -> None:
+    plan = RulesBrain().plan("put the fruits on the plate, and put them next to the cup", FRUIT)
+    assert not plan.steps and plan.asks
+    assert "two places" in plan.message and "next to the cup" in plan.message
+
+
+def _box_and(tool_min: tuple[float, float], tool_max: tuple[float, float]) -> tuple:
+    box = ObjectView("box", "box", "box", "brown", (0.5, 0.0, 0.035), (0.4, -0.13, 0.0),
+                     (0.6, 0.13, 0.07))  # fmt: skip
+    tool = ObjectView("screwdriver", "screwdriver", "tool", "red",
+                      ((tool_min[0] + tool_max[0]) / 2, 0.0, 0.06), (tool_min[0], -0.01, 0.01),
+                      (tool_max[0], 0.01, 0.13))  # fmt: skip
+    return tool, box
+
+
+def test_a_tool_leaning_out_over_the_wall_is_not_in_the_box() -> None:
+    # centre just inside the wall, two thirds of it outside: propped on the rim, not in
+    tool, box = _box_and((0.3, 0.0), (0.44, 0.0))
+    tool = ObjectView(tool.name, tool.label, tool.category, tool.color, (0.41, 0.0, 0.06),
+                      tool.aabb_min, tool.aabb_max)  # fmt: skip
+    assert not is_in(tool, box)
+    tool, box = _box_and((0.45, 0.0), (0.58, 0.0))
+    assert is_in(tool, box)
