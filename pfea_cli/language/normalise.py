@@ -103,6 +103,8 @@ def _misheard(s: str) -> str:
     # 'stack them and / an alphabetical order': in
     s = re.sub(r"\b(?:and|an|on|at) (ascending|descending|alphabetical|reverse) order\b",
                r"in \1 order", s)  # fmt: skip
+    # 'in abc order', 'in a to z order': alphabetical
+    s = re.sub(r"\b(?:abc|a b c|a to z|a through z)(?= order\b)", "alphabetical", s)
     # 'place summer fruits into the white plate': some of the fruits
     return re.sub(r"\bsummer (?=fruits?|things|blocks|items|tools|snacks)", "some of the ", s)
 

@@ -317,7 +317,8 @@ def read_match(dest: list[Token], ref: Ref) -> Ref:
     """'the bowl of the same colour', 'a bowl that doesn't match its colour', 'bowls so that
     none of them ends up in its own colour': pair objects with containers by colour."""
     kinds = {t.kind for t in dest} | {"MATCH" for t in dest if "same" in t.text.split()}
-    if kinds & {"MISMATCH"} and any("match" in t.text or "color" in t.text for t in dest):
+    if kinds & {"MISMATCH"} and any("match" in t.text or "color" in t.text or t.text == "wrong"
+                                    for t in dest):  # fmt: skip
         kinds.add("COLORWORD")  # 'bowls that don't match', 'a differently coloured bowl'
     texts = [t.text for t in dest]
     by_colour = any(a in ("by", "according to") and b in ("color", "colors")
@@ -327,9 +328,17 @@ def read_match(dest: list[Token], ref: Ref) -> Ref:
         kinds |= {"COLORWORD", "MATCH"}  # 'into the bowls by colour', 'in their matching bowls'
     if "COLORWORD" not in kinds or not kinds & {"MATCH", "MISMATCH"}:
         return ref
-    negated = any(t.kind == "NEG" or t.text in ("none", "no") for t in dest)
+    negated = any(t.kind == "NEG" or t.text in ("none", "no") for t in dest) or _but_its_own(dest)
     mismatch = ("MISMATCH" in kinds) != negated
     for t in dest:
         if not t.used and t.kind not in ("NAME", "CAT", "COLOR"):
             t.used = True
     return ref.with_(match="different_color" if mismatch else "same_color")
+
+
+def _but_its_own(dest: list[Token]) -> bool:
+    """'any bowl except the one of its colour': the match is what is excepted."""
+    at = next((k for k, t in enumerate(dest) if t.kind == "EXCEPT"), None)
+    if at is None or any(t.kind == "MATCH" for t in dest[:at]):
+        return False  # 'its matching bowl except the blue one': the exception is an object
+    return any(t.kind in ("MATCH", "COLORWORD") for t in dest[at + 1 :])

@@ -90,3 +90,21 @@ def test_a_tool_leaning_out_over_the_wall_is_not_in_the_box() -> None:
     assert not is_in(tool, box)
     tool, box = _box_and((0.45, 0.0), (0.58, 0.0))
     assert is_in(tool, box)
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "put each block in any bowl except the one of its colour",
+        "put the blocks in the wrong bowls",
+    ],
+)
+def test_a_colour_mismatch_said_by_exception_or_as_wrong(text) -> None:
+    steps = moves(text, BLOCKS)
+    assert len(steps) == 3 and all(obj.split()[0] != dest.split()[0] for obj, dest in steps)
+
+
+def test_it_with_nothing_said_before_is_asked_not_everything() -> None:
+    plan = RulesBrain().plan("stack it on the square", CORNERS)
+    assert not plan.steps and "'it'" in plan.message
+    assert len(moves("stack them", CORNERS)) == 3  # 'them' points at what is on the table
