@@ -224,10 +224,20 @@ def _exclude(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectVie
             parts = [ex]
         for part in parts:
             try:
+                if _among_these(part):  # 'the fruits except the biggest one': of the fruits
+                    drop |= {o.name for o in resolve(part, scene, chosen)}
+                    continue
                 drop |= {o.name for o in resolve(part.with_(plural=True), scene, everything)}
             except Refusal:
                 continue  # 'everything except the pear' with no pear in view: nothing to leave out
     return [o for o in chosen if o.name not in drop]
+
+
+def _among_these(ex: Ref) -> bool:
+    """An exception picked out by rank among the objects said ('the biggest one', 'the
+    leftmost', 'the one nearest the box'), not by what it is."""
+    ranked = ex.superlative is not None or ex.ordinal is not None or ex.nearest is not None
+    return ranked and not (ex.names or ex.categories or ex.tags or ex.colors)
 
 
 def _missing(ref: Ref) -> str:

@@ -108,3 +108,9 @@ def test_it_with_nothing_said_before_is_asked_not_everything() -> None:
     plan = RulesBrain().plan("stack it on the square", CORNERS)
     assert not plan.steps and "'it'" in plan.message
     assert len(moves("stack them", CORNERS)) == 3  # 'them' points at what is on the table
+
+
+def test_an_exception_by_rank_is_ranked_among_the_things_said() -> None:
+    # 'the biggest one' of the fruits, not the biggest thing in view (the plate: nothing left out)
+    steps = moves("put the fruits on the plate except the biggest one", FRUIT)
+    assert len(steps) == 3 and "banana" not in {obj for obj, _ in steps}
