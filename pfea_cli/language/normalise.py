@@ -103,6 +103,11 @@ def _misheard(s: str) -> str:
     # 'stack them and / an alphabetical order': in
     s = re.sub(r"\b(?:and|an|on|at) (ascending|descending|alphabetical|reverse) order\b",
                r"in \1 order", s)  # fmt: skip
+    # 'split the fruit evenly across the plates': between
+    s = re.sub(r"\b((?:divide|split|share|distribute|spread)\b.*?) (?:evenly |equally |fairly )?"
+               r"(?:across|among|amongst|over)\b", r"\1 between", s)  # fmt: skip
+    s = re.sub(r"\b(divide|split|share|distribute|spread)(.*?) (?:evenly|equally|fairly)\b",
+               r"\1\2", s)  # fmt: skip
     # 'in abc order', 'in a to z order': alphabetical
     s = re.sub(r"\b(?:abc|a b c|a to z|a through z)(?= order\b)", "alphabetical", s)
     # 'place summer fruits into the white plate': some of the fruits

@@ -114,3 +114,11 @@ def test_an_exception_by_rank_is_ranked_among_the_things_said() -> None:
     # 'the biggest one' of the fruits, not the biggest thing in view (the plate: nothing left out)
     steps = moves("put the fruits on the plate except the biggest one", FRUIT)
     assert len(steps) == 3 and "banana" not in {obj for obj, _ in steps}
+
+
+@pytest.mark.parametrize(
+    "text", ["split the fruits evenly across the plates", "share the fruit out among the plates"]
+)
+def test_splitting_said_with_across_or_evenly(text) -> None:
+    steps = moves(text, PLATES)
+    assert len(steps) == 4 and {d for _, d in steps} == {"red plate", "white plate"}
