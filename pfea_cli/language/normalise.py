@@ -108,6 +108,8 @@ def _misheard(s: str) -> str:
                r"(?:across|among|amongst|over)\b", r"\1 between", s)  # fmt: skip
     s = re.sub(r"\b(divide|split|share|distribute|spread)(.*?) (?:evenly|equally|fairly)\b",
                r"\1\2", s)  # fmt: skip
+    # 'now put the banana on it too': on it (the 'too' is in the pronoun)
+    s = re.sub(r"\b((?:in|on|into|onto) (?:it|them)),? (?:too|as well|also)\b", r"\1", s)
     # 'in abc order', 'in a to z order': alphabetical
     s = re.sub(r"\b(?:abc|a b c|a to z|a through z)(?= order\b)", "alphabetical", s)
     # 'place summer fruits into the white plate': some of the fruits

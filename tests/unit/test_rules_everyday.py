@@ -46,6 +46,8 @@ from tests.unit.test_rules_understanding import (
          {("apple", "plate"), ("pear", "plate")}),
         ("put the snack closest to the gum in the box, nothing else moves", SNACKS,
          {("cookie", "box")}),
+        ("put the apple on the plate. now put the banana on it too.", FRUIT,
+         {("apple", "plate"), ("banana", "plate")}),
     ],
 )  # fmt: skip
 def test_everyday_phrasings_move_what_was_said(text, obs, expected) -> None:
