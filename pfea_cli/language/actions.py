@@ -109,7 +109,7 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     if stacking.is_stack_verb(verb, toks) or any(t.text in _PILED for t in toks):
         return _done(ctx, stacking.parse_stack(toks, verb, ctx.objects))
     if stacking.is_line_verb(verb, toks):
-        return _done(ctx, stacking.parse_line(toks, verb, ctx.objects))
+        return _done(ctx, stacking.parse_line(toks, verb, ctx.objects, (ctx.dest or (None,))[0]))
     place = _place(toks, verb, ctx)
     if isinstance(place, Place) and place.dest:
         order = read_order(toks)  # 'put the letters in the box in alphabetical order'
@@ -348,7 +348,7 @@ def _objects(obj_toks: list[Token], ctx: Context, verb: Token | None) -> Ref:
         ref.rest
         and not (ref.categories or ref.names or ref.tags)
         and before is not None
-        and (before.count or before.quantity in ("some", "half"))
+        and (before.count or before.quantity in ("some", "half") or ref.count)
         and (before.categories or before.tags)
     ):
         # 'two fruits on the red plate and the rest on the white one': the rest of the fruit

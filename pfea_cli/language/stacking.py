@@ -105,10 +105,12 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
         body = body[:at] + body[at + 3 :]
     body = _drop_material(body)
     first, body = _starting_with(body)
+    order = {id(t): k for k, t in enumerate(body)}
+    said_end = next((k for k, t in enumerate(body) if t.text in _ENDS), -1)
     ends, body = _ends(body)
     if first is not None:
         ends.setdefault("bottom", first)
-    seq = _sequence(body, ends)
+    seq = _sequence([t for t in body if order.get(id(t), len(order)) > said_end], ends)
     di = dest_index(body)
     base_toks = body[di + 1 :] if di is not None else []
     obj_toks = body[:di] if di is not None else body
@@ -255,7 +257,9 @@ def _boundary(t: Token) -> bool:
 
 def _sequence(body: list[Token], ends: dict[str, Ref]) -> tuple[Ref, ...]:
     """'... the hexagon at the bottom, then the pentagon, then the square, and the triangle on
-    top' / 'red at the bottom then green then blue': the bottom-to-top order as said."""
+    top' / 'red at the bottom then green then blue': the bottom-to-top order as said (`body`:
+    what follows the first end said, so 'the square the pentagon and the hexagon with the
+    square on top' is a list of objects, not layers)."""
     if not ends:
         return ()
     parts: list[list[Token]] = [[]]
@@ -281,7 +285,9 @@ def _c(t: Token) -> Token:
     return Token(t.text, t.kind, t.value, t.index)
 
 
-def parse_line(toks: list[Token], verb: Token, previous: Ref | None) -> LineUp:
+def parse_line(
+    toks: list[Token], verb: Token, previous: Ref | None, place_before: Ref | None = None
+) -> LineUp:
     """'line the letters up from left to right in alphabetical order', 'put the F and the P
     next to each other', 'line up the tools in front of the box'."""
     direction = read_direction(toks)
@@ -303,6 +309,13 @@ def parse_line(toks: list[Token], verb: Token, previous: Ref | None) -> LineUp:
             relation = ""
         else:
             reference = parse_ref(body[di + 1 :], pronouns=False)
+            if reference is None and [t.text for t in body[di + 1 :]] in (["it"], ["them"]):
+                # 'put the toothbrush in the box and line the snacks up in front of it'
+                reference = place_before or previous
+                _use(body[di + 1 :])
+            if reference is None:
+                raise Unclear(f"{relation.replace('_', ' ')} what? Say for example 'line up the "
+                              "blocks in front of the box'")  # fmt: skip
         body = body[:di]
     objects = parse_ref(body)
     if objects is not None and objects.pronoun:
