@@ -219,7 +219,8 @@ def _exclude(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectVie
     for ex in ref.exclude:
         # 'everything except the cup and the plate': each named one on its own, so one not in
         # view (or the destination itself) does not lose the others
-        parts = [ex.with_(names=(n,), name_words=()) for n in ex.names] if ex.names else [ex]
+        parts = [ex.with_(names=(n,), name_words=ex.name_words[k : k + 1])
+                 for k, n in enumerate(ex.names)] if ex.names else [ex]  # fmt: skip
         if ex.names and (ex.categories or ex.colors or ex.tags):
             parts = [ex]
         for part in parts:

@@ -58,10 +58,7 @@ def plan_command(cmd: Command, scene: Scene) -> Draft:
     draft = Draft()
     keeps = [a for a in cmd.actions if isinstance(a, Keep) and not a.objects.rest]
     for keep in keeps:  # first, so 'everything' and 'the blocks' leave them out
-        try:
-            scene.kept |= {o.name for o in resolve(keep.objects.with_(plural=True), scene)}
-        except Refusal:
-            pass
+        scene.kept |= {o.name for o in _kept(keep, scene)}
     for action in cmd.actions:
         if isinstance(action, Keep):
             continue
@@ -84,10 +81,7 @@ def plan_command(cmd: Command, scene: Scene) -> Draft:
 def _stay_put(keeps: list[Keep], scene: Scene, draft: Draft) -> None:
     """'leave the rest', 'don't touch the cup', and every object the command does not move."""
     for keep in keeps:
-        try:
-            kept = resolve(keep.objects.with_(plural=True), scene)
-        except Refusal:
-            continue  # 'don't touch the mug' with no mug in view holds by itself
+        kept = _kept(keep, scene)  # 'don't touch the mug' with no mug in view holds by itself
         clash = [o for o in kept if o.name in draft.moved]
         if clash:
             raise Refusal(f"you asked me to move {the(clash)} and to leave it where it is; "
@@ -100,6 +94,17 @@ def _stay_put(keeps: list[Keep], scene: Scene, draft: Draft) -> None:
         views = [v for v in (scene.find(n) for n in still) if v is not None]
         verb = "stays where it is" if len(views) == 1 else "stay where they are"
         draft.outcome.append(f"{the(views)} {verb}")
+
+
+def _kept(keep: Keep, scene: Scene) -> list[ObjectView]:
+    """What a leave-alone keeps: 'don't move the a or the h' keeps both (not either)."""
+    out: list[ObjectView] = []
+    for ref in keep.objects.alternatives or (keep.objects,):
+        try:
+            out += [o for o in resolve(ref.with_(plural=True), scene) if o not in out]
+        except Refusal:
+            continue
+    return out
 
 
 def _place(p: Place, scene: Scene, draft: Draft) -> None:
