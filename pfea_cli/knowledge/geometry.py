@@ -99,7 +99,9 @@ def is_on(obj: ObjectView, base: ObjectView) -> bool:
 TABLE_Z = 0.0
 """The table top in the world frame (the robot stands on it at the origin), metres."""
 ON_TABLE_TOL_M = 0.02
-"""An object rests on the table when its bottom is within this of TABLE_Z."""
+"""An object rests on the table when its bottom is within this above TABLE_Z ..."""
+SUNK_M = 0.04
+"""... or this below it (the table is solid: a bottom below its top has sunk into it)."""
 
 Vec2 = tuple[float, float]
 SIDES = ("left", "right", "front", "behind")
@@ -191,8 +193,8 @@ def footprint_gap(obj: ObjectView, ref: ObjectView) -> float:
 def on_table(obj: ObjectView, others: Sequence[ObjectView]) -> bool:
     """Resting on the table itself: its bottom at the table top and not in or on anything (a
     flat fixture such as a desk mat is part of the table)."""
-    if abs(obj.aabb_min[2] - TABLE_Z) > ON_TABLE_TOL_M:
-        return False
+    if not -SUNK_M <= obj.aabb_min[2] - TABLE_Z <= ON_TABLE_TOL_M:
+        return False  # (below the top: sunk into it a little, as a simulated pear can be)
     return not any(
         is_on(obj, o) for o in others if o.name != obj.name and not o.attributes.get("fixture")
     )
