@@ -15,10 +15,12 @@ from tests.unit.test_rules_understanding import (
     BLOCKS,
     CORNERS,
     FRUIT,
+    LETTERS,
     PLATES,
     SNACKS,
     TOOLS,
     moves,
+    scene,
 )
 
 
@@ -124,3 +126,46 @@ def test_an_exception_by_rank_is_ranked_among_the_things_said() -> None:
 def test_splitting_said_with_across_or_evenly(text) -> None:
     steps = moves(text, PLATES)
     assert len(steps) == 4 and {d for _, d in steps} == {"red plate", "white plate"}
+
+
+def test_a_list_without_commas_before_the_top_is_the_stack_not_its_layers() -> None:
+    steps = moves("stack the square the pentagon and the hexagon with the square on top", CORNERS)
+    assert len(steps) == 2 and steps[-1][0] == "square block"
+    assert "triangle block" not in {a for step in steps for a in step}
+
+
+def test_dont_move_this_or_that_keeps_both() -> None:
+    steps = moves("dont move the a or the h, just put the other two in the box", LETTERS)
+    assert set(steps) == {("letter F block", "box"), ("letter P block", "box")}
+
+
+def test_lined_up_in_front_of_it_after_a_placement() -> None:
+    steps = moves("put the chips in the box and line the other snacks up in front of it", SNACKS)
+    assert steps[0] == ("bag of chips", "box")
+    assert all(step[1:] == ("box", "front") for step in steps[1:]) and len(steps) == 4
+
+
+def test_the_other_two_are_of_the_kind_said_before() -> None:
+    obs = scene("apple", "banana", "square_block", "pentagon_block", "hexagon_block", "plate",
+                "box")  # fmt: skip
+    steps = moves("put the biggest block in the box and the other two on the plate", obs)
+    assert [d for _, d in steps].count("plate") == 2
+    assert {o for o, _ in steps} == {"square block", "pentagon block", "hexagon block"}
+
+
+def test_an_exception_named_by_colour_and_kind_is_found_by_its_description() -> None:
+    # no 'blue block' in the catalog sense here: the blue one is the pentagon
+    obs = scene("apple", "banana", "square_block", "pentagon_block", "hexagon_block", "plate")
+    steps = moves("Put everything on the plate except the blue block and the banana.", obs)
+    assert {o for o, _ in steps} == {"apple", "square block", "hexagon block"}
+
+
+def test_an_object_sunk_a_little_into_the_table_is_on_it() -> None:
+    from pfea_cli.knowledge.geometry import on_table
+
+    pear = ObjectView("pear", "pear", "fruit", "green", (0.7, -0.24, 0.03), (0.69, -0.28, -0.02),
+                      (0.78, -0.2, 0.077))  # fmt: skip
+    assert on_table(pear, [])
+    raised = ObjectView("pear", "pear", "fruit", "green", (0.7, -0.24, 0.08), (0.69, -0.28, 0.03),
+                        (0.78, -0.2, 0.127))  # fmt: skip
+    assert not on_table(raised, [])
