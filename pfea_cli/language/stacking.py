@@ -105,12 +105,12 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
         body = body[:at] + body[at + 3 :]
     body = _drop_material(body)
     first, body = _starting_with(body)
-    order = {id(t): k for k, t in enumerate(body)}
+    said_at = {id(t): k for k, t in enumerate(body)}
     said_end = next((k for k, t in enumerate(body) if t.text in _ENDS), -1)
     ends, body = _ends(body)
     if first is not None:
         ends.setdefault("bottom", first)
-    seq = _sequence([t for t in body if order.get(id(t), len(order)) > said_end], ends)
+    seq = _sequence([t for t in body if said_at.get(id(t), len(said_at)) > said_end], ends)
     di = dest_index(body)
     base_toks = body[di + 1 :] if di is not None else []
     obj_toks = body[:di] if di is not None else body
