@@ -70,7 +70,7 @@ def plan_command(cmd: Command, scene: Scene) -> Draft:
             plan_stack(action, scene, draft)
         elif isinstance(action, LineUp):
             plan_line(action, scene, draft)
-        scene.taken = set(draft.moved)
+        scene.taken = set(draft.moved) | draft.anchors  # what 'the other(s)' cannot mean
     for _pick, objs in draft.picked:
         if not {o.name for o in objs} <= draft.moved:
             raise Refusal(f"where should I put {the(objs)}?", asks=True)
@@ -96,6 +96,13 @@ def _stay_put(keeps: list[Keep], scene: Scene, draft: Draft) -> None:
         draft.outcome.append(f"{the(views)} {verb}")
 
 
+def _named_here(ref: Ref, scene: Scene) -> set[str]:
+    try:
+        return {o.name for o in resolve(ref.with_(plural=True), scene, list(scene.obs.objects))}
+    except Refusal:
+        return set()
+
+
 def _kept(keep: Keep, scene: Scene) -> list[ObjectView]:
     """What a leave-alone keeps: 'don't move the a or the h' keeps both (not either)."""
     out: list[ObjectView] = []
@@ -114,7 +121,9 @@ def _place(p: Place, scene: Scene, draft: Draft) -> None:
         return _take_out(p, scene, draft)
     spread = p.spread or p.per_dest is not None
     ref = p.objects.with_(plural=True, count=None) if p.per_dest is not None else p.objects
-    said = resolve(ref, scene)
+    # 'and the other block on the hexagon': not the hexagon either
+    here = _named_here(p.dest[0], scene) if ref.rest and p.dest else set()
+    said = resolve(ref, scene, [o for o in scene.movable if o.name not in here])
     objs = [o for o in said if o.name not in draft.moved or p.objects.names]
     if not objs:
         return _said_twice(p, said, scene, draft)

@@ -96,7 +96,8 @@ def _generic(t: Token, acc: Acc, negate: bool) -> None:
 
 def _rest(t: Token, acc: Acc, negate: bool) -> None:
     acc.rest = True
-    acc.plural = True
+    # 'the others', 'the rest' are several; 'the other one' is one (its noun says how many)
+    acc.plural = acc.plural or t.text != "other"
 
 
 def _colour(t: Token, acc: Acc, negate: bool) -> None:

@@ -169,3 +169,10 @@ def test_an_object_sunk_a_little_into_the_table_is_on_it() -> None:
     raised = ObjectView("pear", "pear", "fruit", "green", (0.7, -0.24, 0.08), (0.69, -0.28, 0.03),
                         (0.78, -0.2, 0.127))  # fmt: skip
     assert not on_table(raised, [])
+
+
+def test_the_other_one_is_one_and_not_one_already_named() -> None:
+    plan = RulesBrain().plan("put the other one in the box", TOOLS)
+    assert not plan.steps and plan.choices  # asked which, nothing moved
+    steps = moves("put the triangle on the square and the other block on the hexagon", CORNERS)
+    assert steps == [("triangle block", "square block"), ("pentagon block", "hexagon block")]
