@@ -26,6 +26,7 @@ from pfea_cli.perception.detect import Detector
 from pfea_cli.perception.grounding import GroundingError, ground
 from pfea_cli.robots.arm import Arm, ArmError, Pose
 from pfea_cli.skills.beside import RELEASE_GAP_M, BesideSkills
+from pfea_cli.skills.packing import lengthwise
 from pfea_cli.skills.placement import (
     came_to_rest,
 )
@@ -179,9 +180,10 @@ class Skills(BesideSkills):
             )
             relation = "on"
         else:
-            x, y = free_spot(view, obs, held.view)
-            surface = view.aabb_min[2] + 0.008
             yaw = self.arm.tool_pose().yaw
+            along = lengthwise(view, held.view, yaw, obs, WALL_MARGIN_M)
+            x, y, yaw = along if along is not None else (*free_spot(view, obs, held.view), yaw)
+            surface = view.aabb_min[2] + 0.008
             relation = "on" if view.category == "plate" else "in"
         release_z = surface + held.grasp_height_m + RELEASE_GAP_M
         try:
