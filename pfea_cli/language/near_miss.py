@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from rapidfuzz.distance import Levenshtein
 
 from pfea_cli.language.lexicon import lexicon
+from pfea_cli.language.normalise import normalise
 from pfea_cli.messages import Observation
 
 STOP_WORDS = frozenset(
@@ -94,11 +95,13 @@ def correct(text: str, obs: Observation, max_ratio: float) -> tuple[str, list[Co
         w for p, e in known.items() if e.kind in ("NAME", "CAT") for w in p.split()
     }
     visible = _visible_words(obs)
+    kept = set(normalise(text))  # 'per', 'thats': words the grammar reads in another form
     fixes: list[Correction] = []
     out = []
     for token in re.findall(r"[\w'-]+|[^\w\s]+|\s+", text):
         low = token.lower()
-        if not re.match(r"[a-z]{3,}$", low) or low in STOP_WORDS or low in known_words:
+        said = low in STOP_WORDS or low in known_words or low not in kept
+        if not re.match(r"[a-z]{3,}$", low) or said:
             out.append(token)
             continue
         key = phonetic_key(low)

@@ -110,6 +110,9 @@ def _misheard(s: str) -> str:
                r"\1\2", s)  # fmt: skip
     # 'now put the banana on it too': on it (the 'too' is in the pronoun)
     s = re.sub(r"\b((?:in|on|into|onto) (?:it|them)),? (?:too|as well|also)\b", r"\1", s)
+    # 'the A right at the top', 'at the very bottom': at the top
+    s = re.sub(r"\bright (?=(?:at|on|to) (?:the )?(?:very )?(?:top|bottom|base)\b)", "", s)
+    s = re.sub(r"\bthe very (?=top|bottom)", "the ", s)
     # 'in abc order', 'in a to z order': alphabetical
     s = re.sub(r"\b(?:abc|a b c|a to z|a through z)(?= order\b)", "alphabetical", s)
     # 'place summer fruits into the white plate': some of the fruits

@@ -176,3 +176,20 @@ def test_the_other_one_is_one_and_not_one_already_named() -> None:
     assert not plan.steps and plan.choices  # asked which, nothing moved
     steps = moves("put the triangle on the square and the other block on the hexagon", CORNERS)
     assert steps == [("triangle block", "square block"), ("pentagon block", "hexagon block")]
+
+
+def test_a_word_the_grammar_rewrites_is_no_near_miss_of_an_absent_object() -> None:
+    from pfea_cli.language import near_miss
+
+    text, fixes = near_miss.correct("put each block in a bowl, one block per bowl", BLOCKS, 0.34)
+    assert "pear" not in text and not fixes  # 'per' is 'one in each', not the pear
+    assert near_miss.correct("put the pair on the plate", BLOCKS, 0.34)[0].endswith(
+        "pear on the plate"
+    )
+
+
+def test_right_at_the_top_is_the_top() -> None:
+    said = "build a tower with the P at the bottom, the H on it, then the F, and the A right at"
+    steps = moves(said + " the top? Thanks.", LETTERS)
+    assert steps == [("letter H block", "letter P block"), ("letter F block", "letter H block"),
+                     ("letter A block", "letter F block")]  # fmt: skip
