@@ -105,10 +105,13 @@ def correct(text: str, obs: Observation, max_ratio: float) -> tuple[str, list[Co
             out.append(token)
             continue
         key = phonetic_key(low)
-        labels = {label for word, label in visible.items() if _close(low, word, key, max_ratio)}
+        # a three-letter word is one slip from too many others ('bit' is not the 'bin')
+        ratio = max_ratio if len(low) > 3 else 0.0
+        matched = {word: label for word, label in visible.items() if _close(low, word, key, ratio)}
+        labels = set(matched.values())
         if len(labels) == 1:
             label = labels.pop()
-            word = next(w for w, lab in visible.items() if lab == label)
+            word = next(iter(matched))  # the word it is close to, which the grammar knows
             fixes.append(Correction(token, label))
             out.append(word)
             continue

@@ -35,11 +35,11 @@ GAPS_M = (0.05, 0.045, 0.055, 0.04, 0.06)
 """Gaps between the two footprints to try, best first (the skill promises 4-6 cm)."""
 MIN_GAP_M, MAX_GAP_M = 0.035, 0.08
 """Bounds on the footprint gap of a shifted candidate (a round reference curves away)."""
-SIDED_GAPS_M = (0.08, 0.10, 0.12)
-SIDED_MAX_GAP_M = 0.13
+SIDED_GAPS_M = (0.08, 0.10, 0.12, 0.15, 0.18)
+SIDED_MAX_GAP_M = 0.19
 """On a named side ('right of the box') a crowded table may push the spot further out: still
 plainly on that side (the side predicate allows up to SIDE_MAX_M between centres)."""
-SHIFTS_M = (0.0, 0.02, -0.02, 0.04, -0.04, 0.06, -0.06, 0.09, -0.09, 0.12, -0.12)
+SHIFTS_M = (0.0, 0.02, -0.02, 0.04, -0.04, 0.06, -0.06, 0.09, -0.09, 0.12, -0.12, 0.15, -0.15)
 """Sideways shifts (across the side's direction) to try when the straight spot is taken."""
 CLEAR_M = 0.025
 """Free space kept between the put-down object's footprint and every other object's; the
@@ -177,9 +177,20 @@ def _first_free(
             fp = footprint(there)
             if any(polygon_gap(fp, footprint(o)) < CLEAR_M for o in blockers):
                 continue
+            if gap > SIDED_GAPS_M[2] and _behind_others((rx, ry), (x, y), blockers):
+                continue  # further out, but not past other things: it would be next to them
             if allowed(there):
                 return Spot(x, y, side)
     return None
+
+
+def _behind_others(
+    a: tuple[float, float], b: tuple[float, float], others: Sequence[ObjectView]
+) -> bool:
+    """Whether the straight line from a to b passes over another object."""
+    n = max(2, int(math.dist(a, b) / 0.01))
+    pts = [(a[0] + (b[0] - a[0]) * k / n, a[1] + (b[1] - a[1]) * k / n) for k in range(n + 1)]
+    return any(inside(pt, footprint(o)) for o in others for pt in pts)
 
 
 def spot_between(

@@ -54,6 +54,16 @@ def test_a_taken_spot_is_avoided() -> None:
     assert spot_beside(APPLE, CUP, [APPLE, CUP, *wall], "left", DEFAULT_VIEW) is None
 
 
+def test_a_crowded_side_is_used_further_out_but_never_past_other_things() -> None:
+    # two long things flank the left side of the cup: only further out is there room
+    flanks = [ObjectView(f"f{k}", "ruler", "tool", "gray", (x, -0.09, 0.01), (x - 0.02, -0.15, 0.0),
+                         (x + 0.02, -0.03, 0.02)) for k, x in enumerate((0.44, 0.56))]  # fmt: skip
+    spot = spot_beside(APPLE, CUP, [APPLE, CUP, *flanks], "left", DEFAULT_VIEW)
+    assert spot is not None and spot.y < -0.15  # past the flanks' ends, nothing in between
+    there = moved_to(APPLE, spot.x, spot.y, 0.0)
+    assert goals.holds([CUP, there], [{"pred": "left_of", "objects": "apple", "reference": "cup"}])
+
+
 def test_a_long_object_is_turned_a_quarter_when_lengthwise_it_does_not_fit() -> None:
     lo, hi = (0.45, -0.10, 0.0), (0.55, 0.10, 0.03)  # 10 x 20 cm, long across the row
     long = ObjectView("ruler", "ruler", "tool", "gray", (0.5, 0.0, 0.015), lo, hi)
