@@ -11,12 +11,10 @@ from pfea_cli.language.clauses import IN_IT, dest_index
 from pfea_cli.language.context import Context, Mention, use
 from pfea_cli.language.destinations import destination, pile_top, side_of_table
 from pfea_cli.language.frames import Action, Keep, LineUp, Pick, Place, Ref, Stack, Unclear
-from pfea_cli.language.lexicon import (
-    TABLE_WORDS,
-)
 from pfea_cli.language.orders import read_order
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
+from pfea_cli.language.words import TABLE_WORDS
 
 _TIDY = frozenset({"tidy", "tidy up", "tidy away", "put away", "clean up", "clear", "clear up",
                    "get rid of", "throw away", "throw out", "clear away", "put aside",

@@ -7,9 +7,9 @@ from pfea_cli.knowledge.catalog import catalog
 from pfea_cli.language import keeping, stacking
 from pfea_cli.language.context import Context, use
 from pfea_cli.language.frames import Action, Pick, Place, Ref, Unclear
-from pfea_cli.language.lexicon import DOABLE_RELATIONS, TABLE_WORDS
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
+from pfea_cli.language.words import DOABLE_RELATIONS, TABLE_WORDS
 
 _RELATION_WORDS = {"under": "under", "above": "on top of", "against": "against",
                    "away_from": "away from", "before": "before"}  # fmt: skip

@@ -6,9 +6,9 @@ from __future__ import annotations
 
 from pfea_cli.language.clauses import dest_index
 from pfea_cli.language.frames import Keep, Ref, Unclear
-from pfea_cli.language.lexicon import CORRECTION, KEEP_VERBS, TABLE_WORDS
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
+from pfea_cli.language.words import CORRECTION, KEEP_VERBS, TABLE_WORDS
 
 
 def _use(toks: list[Token]) -> None:

@@ -14,8 +14,8 @@ from pfea_cli.language import actions
 from pfea_cli.language.clauses import Piece, pieces, sentences
 from pfea_cli.language.context import Context
 from pfea_cli.language.frames import Action, Command, Keep, Place, Ref, Unclear
-from pfea_cli.language.lexicon import CORRECTION
 from pfea_cli.language.tokens import Token, tokenize
+from pfea_cli.language.words import CORRECTION
 
 CAN_DO = "I can put things in, on or next to others, stack them, or line them up"
 _CORRECTIONS = frozenset(CORRECTION)

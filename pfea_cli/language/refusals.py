@@ -5,8 +5,8 @@ does not know ('swap the apple and the pear')."""
 from __future__ import annotations
 
 from pfea_cli.language.frames import Unclear
-from pfea_cli.language.lexicon import UNSUPPORTED_VERBS
 from pfea_cli.language.tokens import Token
+from pfea_cli.language.words import UNSUPPORTED_VERBS
 
 
 def _use(toks: list[Token]) -> None:

@@ -6,10 +6,10 @@ from __future__ import annotations
 
 from pfea_cli.language.clauses import dest_index
 from pfea_cli.language.frames import LineUp, Place, Ref, Stack, Unclear
-from pfea_cli.language.lexicon import TABLE_WORDS
 from pfea_cli.language.orders import read_direction, read_order
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
+from pfea_cli.language.words import TABLE_WORDS
 
 _STACK_TEXT = frozenset({"stack", "stack up", "pile up", "pile", "tower", "stacking", "piling"})
 _LINE_TEXT = frozenset({"line up", "line", "lay out", "put in a row", "row up"})

@@ -31,7 +31,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 
 MAX_MODULE_LINES = 400
 MAX_FUNCTION_LINES = 60
-DATA_TABLES: set[str] = {"pfea_cli.language.lexicon"}
+DATA_TABLES: set[str] = set()
 """Modules that are mostly data tables (exempt from the size limits)."""
 
 
