@@ -96,11 +96,12 @@ def _stay_put(keeps: list[Keep], scene: Scene, draft: Draft) -> None:
         draft.outcome.append(f"{the(views)} {verb}")
 
 
-def _named_here(ref: Ref, scene: Scene) -> set[str]:
+def _named_here(ref: Ref, scene: Scene) -> list[ObjectView]:
+    """Everything in view `ref` may mean (nothing when it means nothing there)."""
     try:
-        return {o.name for o in resolve(ref.with_(plural=True), scene, list(scene.obs.objects))}
+        return resolve(ref.with_(plural=True), scene, list(scene.obs.objects))
     except Refusal:
-        return set()
+        return []
 
 
 def _kept(keep: Keep, scene: Scene) -> list[ObjectView]:
@@ -122,8 +123,8 @@ def _place(p: Place, scene: Scene, draft: Draft) -> None:
     spread = p.spread or p.per_dest is not None
     ref = p.objects.with_(plural=True, count=None) if p.per_dest is not None else p.objects
     # 'and the other block on the hexagon': not the hexagon either
-    here = _named_here(p.dest[0], scene) if ref.rest and p.dest else set()
-    said = resolve(ref, scene, [o for o in scene.movable if o.name not in here])
+    here = _named_here(p.dest[0], scene) if ref.rest and p.dest else []
+    said = resolve(ref, scene, [o for o in scene.movable if o not in here])
     objs = [o for o in said if o.name not in draft.moved or p.objects.names]
     if not objs:
         return _said_twice(p, said, scene, draft)
@@ -158,11 +159,7 @@ def _said_twice(p: Place, said: list[ObjectView], scene: Scene, draft: Draft) ->
     asked about: never dropped."""
     if not p.dest:
         return
-    try:
-        where = {v.label for v in resolve(p.dest[0].with_(plural=True), scene,
-                                          list(scene.obs.objects))}  # fmt: skip
-    except Refusal:
-        where = set()
+    where = {v.label for v in _named_here(p.dest[0], scene)}
     for o in said:
         before = [s for s in draft.steps if s.args and s.args[0] == o.label and len(s.args) > 1]
         if not before:

@@ -82,8 +82,7 @@ def _share_within(obj: ObjectView, container: ObjectView) -> float:
     (cx0, cy0, _), (cx1, cy1, _) = container.aabb_min, container.aabb_max
     w = max(0.0, min(ox1, cx1) - max(ox0, cx0))
     h = max(0.0, min(oy1, cy1) - max(oy0, cy0))
-    area = max(ox1 - ox0, 1e-4) * max(oy1 - oy0, 1e-4)
-    return min(1.0, max(w, 0.0) * max(h, 0.0) / area) if area > 0 else 1.0
+    return min(1.0, w * h / (max(ox1 - ox0, 1e-4) * max(oy1 - oy0, 1e-4)))
 
 
 def is_on(obj: ObjectView, base: ObjectView) -> bool:

@@ -133,13 +133,9 @@ def _on_chain(toks: list[Token]) -> tuple[list[Token], list[Token]] | None:
         return None
     v, on1, on2 = toks[verb], toks[ons[0]], toks[ons[1]]
     use([v, on1, on2, *first, *middle, *last])
-    lower = [_copy(v), *keeping.copy_tokens(middle), _copy(on2), *keeping.copy_tokens(last)]
-    upper = [_copy(v), *keeping.copy_tokens(first), _copy(on1), *keeping.copy_tokens(middle)]
+    lower = keeping.copy_tokens([v, *middle, on2, *last])
+    upper = keeping.copy_tokens([v, *first, on1, *middle])
     return lower, upper
-
-
-def _copy(t: Token) -> Token:
-    return Token(t.text, t.kind, t.value, t.index)
 
 
 def _done(ctx: Context, action: Action) -> list[Action]:

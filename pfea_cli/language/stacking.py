@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from pfea_cli.language.clauses import dest_index
 from pfea_cli.language.frames import LineUp, Place, Ref, Stack, Unclear
+from pfea_cli.language.keeping import copy_tokens
 from pfea_cli.language.orders import read_direction, read_order
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
@@ -235,7 +236,7 @@ def _shortest_description(body: list[Token], j: int) -> int | None:
     for start in range(j, -1, -1):
         if _boundary(body[start]):
             return None
-        span = [_c(t) for t in body[start : j + 1]]
+        span = copy_tokens(body[start : j + 1])
         ref = parse_ref(span)
         if ref is not None and not (ref.superlative is None and _opens_superlative(body, start)):
             return start
@@ -269,7 +270,7 @@ def _sequence(body: list[Token], ends: dict[str, Ref]) -> tuple[Ref, ...]:
         elif t.kind not in ("VERB",) and not t.used:
             parts[-1].append(t)
     parts = parts[1:]  # before the first 'then': the objects, not a layer
-    middle = [parse_ref(p) for p in parts if p and parse_ref([_c(t) for t in p]) is not None]
+    middle = [parse_ref(p) for p in parts if p and parse_ref(copy_tokens(p)) is not None]
     refs = [r for r in middle if r is not None]
     if not refs:
         return ()
@@ -279,10 +280,6 @@ def _sequence(body: list[Token], ends: dict[str, Ref]) -> tuple[Ref, ...]:
     seq = ([ends["bottom"]] if "bottom" in ends else []) + refs
     seq += [ends["top"]] if "top" in ends else []
     return tuple(seq)
-
-
-def _c(t: Token) -> Token:
-    return Token(t.text, t.kind, t.value, t.index)
 
 
 def parse_line(

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from pfea_cli.knowledge.geometry import footprint, inside
+from pfea_cli.knowledge.geometry import footprint, half_extent, inside
 from pfea_cli.messages import ObjectView, Observation
 
 LONG_RATIO = 1.3
@@ -17,11 +17,11 @@ MIN_WIDTH_M = 0.05
 
 
 def _axes(view: ObjectView, angle: float) -> tuple[float, float]:
-    """Half-extents of the view's footprint along `angle` and across it."""
-    pts = np.asarray(footprint(view), float) - np.asarray(view.position[:2], float)
-    u = np.array([math.cos(angle), math.sin(angle)])
-    v = np.array([-u[1], u[0]])
-    return float(np.abs(pts @ u).max()), float(np.abs(pts @ v).max())
+    """Half-extents of the view's footprint along `angle` and across it (the farther side)."""
+    u = (math.cos(angle), math.sin(angle))
+    v = (-u[1], u[0])
+    return (max(half_extent(view, u), half_extent(view, (-u[0], -u[1]))),
+            max(half_extent(view, v), half_extent(view, (-v[0], -v[1]))))  # fmt: skip
 
 
 def _rect(container: ObjectView) -> tuple[float, float, float] | None:
@@ -82,16 +82,26 @@ def lengthwise(
     u = np.array([math.cos(side), math.sin(side)])
     v = np.array([-u[1], u[0]])
     centre = np.asarray(container.position[:2], float)
+    grid = [tuple(centre + s * u + t * v) for s in np.linspace(-room_u, room_u, 7)
+            for t in np.linspace(-room_v, room_v, 7)]  # fmt: skip
+    x, y = roomiest(grid, container, held, obs)
+    return x, y, yaw
+
+
+def roomiest(
+    points: list[tuple[float, float]], container: ObjectView, held: ObjectView, obs: Observation
+) -> tuple[float, float]:
+    """Of candidate spots in a container, the one farthest from what is in it already (up to
+    20 cm), then nearest its centre; the centre when there is no candidate."""
     poly = footprint(container)
     mine = (container.name, held.name)
     others = [o.position[:2] for o in obs.objects
               if o.name not in mine and inside(o.position[:2], poly)]  # fmt: skip
-    best, best_score = centre, -1.0
-    for s in np.linspace(-room_u, room_u, 7):
-        for t in np.linspace(-room_v, room_v, 7):
-            pt = centre + s * u + t * v
-            clear = min((math.dist(pt, o) for o in others), default=1.0)
-            score = min(clear, 0.2) - 0.05 * math.hypot(s, t)
-            if score > best_score:
-                best, best_score = pt, score
-    return float(best[0]), float(best[1]), yaw
+    cx, cy = container.position[0], container.position[1]
+    best, best_score = (cx, cy), -1.0
+    for pt in points:
+        clear = min((math.dist(pt, o) for o in others), default=1.0)
+        score = min(clear, 0.2) - 0.05 * math.hypot(pt[0] - cx, pt[1] - cy)
+        if score > best_score:
+            best, best_score = (float(pt[0]), float(pt[1])), score
+    return best

@@ -26,7 +26,7 @@ from pfea_cli.perception.detect import Detector
 from pfea_cli.perception.grounding import GroundingError, ground
 from pfea_cli.robots.arm import Arm, ArmError, Pose
 from pfea_cli.skills.beside import RELEASE_GAP_M, BesideSkills
-from pfea_cli.skills.packing import lengthwise
+from pfea_cli.skills.packing import lengthwise, roomiest
 from pfea_cli.skills.placement import (
     came_to_rest,
 )
@@ -294,21 +294,6 @@ def free_spot(container: ObjectView, obs: Observation, held: ObjectView) -> tupl
     margin = WALL_MARGIN_M + min(r, 0.05)
     xs = [pt[0] for pt in poly]
     ys = [pt[1] for pt in poly]
-    cx, cy = container.position[0], container.position[1]
-    others = [
-        o
-        for o in obs.objects
-        if o.name not in (container.name, held.name) and inside(o.position[:2], poly)
-    ]
-    best, best_score = (cx, cy), -1.0
-    for gx in np.linspace(min(xs), max(xs), 13):
-        for gy in np.linspace(min(ys), max(ys), 13):
-            if not inside((gx, gy), poly, margin=margin):
-                continue
-            clear = min(
-                (math.hypot(gx - o.position[0], gy - o.position[1]) for o in others), default=1.0
-            )
-            score = min(clear, 0.2) - 0.05 * math.hypot(gx - cx, gy - cy)
-            if score > best_score:
-                best, best_score = (float(gx), float(gy)), score
-    return best
+    grid = [(float(gx), float(gy)) for gx in np.linspace(min(xs), max(xs), 13)
+            for gy in np.linspace(min(ys), max(ys), 13)]  # fmt: skip
+    return roomiest([pt for pt in grid if inside(pt, poly, margin=margin)], container, held, obs)
