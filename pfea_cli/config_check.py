@@ -114,6 +114,7 @@ RANGES: dict[str, str] = {
     "asr.threads": ">= 0",
     "tts.gap_s": ">= 0",
     "tts.timeout_s": "> 0",
+    "tts.variation": ">= 0, <= 2",
     "daemon.scene": ">= 1",
     "daemon.socket_timeout_s": "> 0",
     "daemon.ask_timeout_s": "> 0",

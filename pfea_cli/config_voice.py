@@ -158,6 +158,9 @@ class TtsSettings:
     """Silence between queued sentences, seconds."""
     timeout_s: float = 30.0
     """CosyVoice, Wyoming servers: seconds to wait for the connection and each chunk of audio."""
+    variation: float = 1.0
+    """Piper: how much its delivery varies from one saying to the next (its model's noise
+    scales times this); 0 says a text the same way every time (the tests' recordings)."""
 
 
 @dataclass(frozen=True)

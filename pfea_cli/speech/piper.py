@@ -54,8 +54,12 @@ class PiperSpeaker:
         log.info("loaded piper voice %s in %.2f s", model.name, time.perf_counter() - t0)
         self.rate = self.voice.config.sample_rate
         speed = voice.speed if voice.speed > 0 else 1.0
+        cfg, vary = self.voice.config, settings.variation
         self.syn = SynthesisConfig(
-            speaker_id=int(voice.speaker) if voice.speaker else None, length_scale=1.0 / speed
+            speaker_id=int(voice.speaker) if voice.speaker else None,
+            length_scale=1.0 / speed,
+            noise_scale=cfg.noise_scale * vary,
+            noise_w_scale=cfg.noise_w_scale * vary,
         )
 
     def synthesize(self, text: str) -> AudioChunk:

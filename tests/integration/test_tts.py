@@ -148,3 +148,13 @@ def test_speech_queue_plays_sentence_by_sentence() -> None:
     assert q.wait(5.0)
     q.close()
     assert len(sink.played) == 3 and q.spoken == ["One. Two! Three?"]
+
+
+def test_piper_says_a_text_the_same_way_every_time_without_variation() -> None:
+    calm = TtsSettings(variation=0.0)
+    speaker = build_speaker(load_voice("joe", calm), calm)
+    a, b = (speaker.synthesize("Put the apple on the plate.").samples for _ in range(2))
+    assert np.array_equal(a, b)
+    lively = build_speaker(load_voice("joe", TtsSettings()), TtsSettings())
+    c, d = (lively.synthesize("Put the apple on the plate.").samples for _ in range(2))
+    assert len(c) != len(d) or not np.array_equal(c, d)  # the voice's own variation by default

@@ -29,7 +29,8 @@ CACHE = Path(os.environ.get("PFEA_TEST_CACHE", "/tmp/pfea-test-cache"))
 def piper():
     from pfea_cli.speech.tts import build_speaker, load_voice
 
-    return build_speaker(load_voice("joe", TtsSettings()), TtsSettings())
+    settings = TtsSettings(variation=0.0)  # the same words sound the same in every run
+    return build_speaker(load_voice("joe", settings), settings)
 
 
 @functools.cache
