@@ -7,9 +7,11 @@ user and the camera see, not the simulator's bookkeeping.
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
+from pfea_cli.agent.measures import measure
 from pfea_cli.knowledge import geometry, readings
 from pfea_cli.knowledge.catalog import catalog
 from pfea_cli.language.frames import Ref
@@ -84,12 +86,7 @@ def the(views: Sequence[ObjectView]) -> str:
 def resolve(ref: Ref, scene: Scene, pool: list[ObjectView] | None = None) -> list[ObjectView]:
     """The objects `ref` means among `pool` (default: the movable objects in view)."""
     if ref.alternatives:
-        for alt in ref.alternatives:
-            try:
-                return resolve(alt, scene, pool)
-            except Refusal:
-                continue
-        raise Refusal(f"I don't see {ref.words or 'any of those'}")
+        return _one_of(ref, scene, pool)
     pool = list(scene.movable if pool is None else pool)
     chosen = _base(ref, scene, pool)
     chosen = _filters(ref, chosen)
@@ -160,6 +157,22 @@ def _as_description(words: str, pool: list[ObjectView]) -> list[ObjectView]:
     colour, noun = (None, parts[0]) if len(parts) == 1 else parts
     cats = {c for c, nouns in CATEGORY_NOUNS.items() if noun in nouns}
     return [o for o in pool if (colour is None or o.color == colour) and o.category in cats]
+
+
+def _one_of(ref: Ref, scene: Scene, pool: list[ObjectView] | None) -> list[ObjectView]:
+    """'either the apple or the pear': the first one there is; 'the apple or the pear' with
+    both in view: which one?"""
+    found = []
+    for alt in ref.alternatives:
+        with contextlib.suppress(Refusal):
+            found.append(resolve(alt, scene, pool))
+    if not found:
+        raise Refusal(f"I don't see {ref.words or 'any of those'}")
+    if len(found) > 1 and not ref.choice:
+        views = [v for f in found for v in f]
+        labels = tuple(v.label for v in views)
+        raise Refusal(_which(ref.words, labels, views), labels, ref.words)
+    return found[0]
 
 
 def _which(words: str, labels: Sequence[str], views: Sequence[ObjectView] = ()) -> str:
@@ -331,28 +344,6 @@ def _clear_winner(
     if abs(key(ranked[n - 1]) - key(ranked[n])) < margin:
         labels = tuple(o.label for o in ranked[: n + 1])
         raise Refusal(_which(ref.words, labels, ranked[: n + 1]), labels, ref.words)
-
-
-def measure(quantity: str, scene: Scene) -> Callable[[ObjectView], float]:
-    """How big / tall / far left an object is, from its perceived extent and position."""
-
-    def size(o: ObjectView) -> float:
-        return geometry.volume(o)
-
-    def along(v: tuple[float, float], sign: float) -> Callable[[ObjectView], float]:
-        return lambda o: sign * (o.position[0] * v[0] + o.position[1] * v[1])
-
-    table: dict[str, Callable[[ObjectView], float]] = {
-        "size": size,
-        "height": lambda o: o.aabb_max[2] - o.aabb_min[2],
-        "length": lambda o: max(o.aabb_max[0] - o.aabb_min[0], o.aabb_max[1] - o.aabb_min[1]),
-        "sides": lambda o: float(o.attributes.get("sides") or 0),
-        "letter": lambda o: float(ord(str(o.attributes.get("letter") or "~")[0])),
-        "right": along(scene.right, 1.0),
-        "left": along(scene.right, -1.0),
-        "front": along(scene.front, 1.0),
-    }
-    return table.get(quantity, size)
 
 
 def resolve_dest(ref: Ref, relation: str, scene: Scene) -> list[ObjectView]:

@@ -50,19 +50,21 @@ class RulesBrain:
         return self._finish(draft, obs)
 
     def _finish(self, draft: Draft, obs: Observation) -> Plan:
-        goal = tuple(_with_positions(c, obs) for c in draft.goal)
+        goal = tuple(_with_positions(c, obs) for c in _final_places(draft.goal))
         outcome = "; ".join(draft.outcome) + "."
         keep: list[Step] = []
         pending = False
+        moved: set[str] = set()  # what a kept step moves: later checks on it can't be read now
         for step, check in zip(draft.steps, draft.checks):
             done = (
                 self.skips_done and check is not None and not pending
-                and _holds(obs, check, self.view)
+                and not moved.intersection(step.args) and _holds(obs, check, self.view)
             )  # fmt: skip
             if step.skill == "stack_on":
                 pending = pending or not done  # a layer is only done when those below are
             if not done:
                 keep.append(step)
+                moved.update(step.args[:1])
         if not keep and draft.steps:
             return Plan(steps=(), expected_outcome=outcome, goal=goal,
                         message="that is already done")  # fmt: skip
@@ -109,6 +111,28 @@ def _holds(obs: Observation, clause: dict, view: View) -> bool:
         return goals.holds(obs.objects, [clause], view=view)
     except goals.GoalError:
         return False
+
+
+_PLACES = frozenset({"in", "on", "near", *goals.SIDE_OF})
+
+
+def _final_places(goal: list[dict]) -> list[dict]:
+    """'put the clip in the box, then put it next to the box': where a later clause puts the
+    same objects, the earlier place is no longer part of the goal."""
+    out = []
+    for k, c in enumerate(goal):
+        objs = c.get("objects")
+        later = [d for d in goal[k + 1 :] if d.get("pred") in _PLACES]
+        if (
+            c.get("pred") in _PLACES
+            and isinstance(objs, list)
+            and any(
+                isinstance(d.get("objects"), list) and set(objs) <= set(d["objects"]) for d in later
+            )
+        ):
+            continue
+        out.append(c)
+    return out
 
 
 def _with_positions(clause: dict, obs: Observation) -> dict:

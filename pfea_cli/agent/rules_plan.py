@@ -44,7 +44,7 @@ class Draft:
     """Where earlier clauses put things ('on one plate ... and the pear on the other')."""
     anchors: set[str] = field(default_factory=set)
     """Objects others are placed on or next to: they must stay where they are too."""
-    picked: list[tuple[Pick, list[ObjectView]]] = field(default_factory=list)
+    picked: list[tuple[int, list[ObjectView]]] = field(default_factory=list)
 
     def add(self, step: Step, check: dict[str, Any] | None) -> None:
         same = [s for s in self.steps if s.args[:1] == step.args[:1]]
@@ -63,7 +63,7 @@ def plan_command(cmd: Command, scene: Scene) -> Draft:
         if isinstance(action, Keep):
             continue
         elif isinstance(action, Pick):
-            draft.picked.append((action, resolve(action.objects, scene)))
+            draft.picked.append((len(draft.steps), resolve(action.objects, scene)))
         elif isinstance(action, Place):
             _place(action, scene, draft)
         elif isinstance(action, Stack):
@@ -71,8 +71,8 @@ def plan_command(cmd: Command, scene: Scene) -> Draft:
         elif isinstance(action, LineUp):
             plan_line(action, scene, draft)
         scene.taken = set(draft.moved) | draft.anchors  # what 'the other(s)' cannot mean
-    for _pick, objs in draft.picked:
-        if not {o.name for o in objs} <= draft.moved:
+    for n, objs in draft.picked:  # 'pick up X and put it ...': moved by a later clause
+        if not {o.label for o in objs} <= {s.args[0] for s in draft.steps[n:] if s.args}:
             raise Refusal(f"where should I put {the(objs)}?", asks=True)
     _stay_put(keeps, scene, draft)
     return draft
@@ -175,7 +175,7 @@ def _said_twice(p: Place, said: list[ObjectView], scene: Scene, draft: Draft) ->
 
 
 def _is_choice(p: Place) -> bool:
-    return len(p.dest) > 1 or any(r.choice for r in p.dest)
+    return len(p.dest) > 1 or any(r.alternatives for r in p.dest)
 
 
 def _refuse_location(p: Place, scene: Scene) -> None:

@@ -13,6 +13,7 @@ from pfea_cli.language.destinations import destination, pile_top, side_of_table
 from pfea_cli.language.frames import Action, Keep, LineUp, Pick, Place, Ref, Stack, Unclear
 from pfea_cli.language.orders import read_order
 from pfea_cli.language.phrases import parse_ref
+from pfea_cli.language.pronouns import antecedent, kept_back
 from pfea_cli.language.tokens import Token
 from pfea_cli.language.words import TABLE_WORDS
 
@@ -87,7 +88,7 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     keep = keeping.negated_keep(toks) or keeping.stays(toks)
     if keep is not None:
         if keep.objects.pronoun:  # 'everything except the blocks, don't touch them'
-            said = _kept_back(ctx.objects)
+            said = kept_back(ctx.objects)
             if said is None:
                 raise Unclear("Which objects do you mean by 'them'?", slot="them")
             keep = Keep(said, keep.text, keep.negated)
@@ -102,7 +103,7 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     if verb.text in ("leave", "keep") and keeping.keeps(toks):
         kept = keeping.keep(toks, verb)
         if kept.objects.pronoun and ctx.objects is not None and ctx.objects.exclude:
-            kept = Keep(_kept_back(ctx.objects) or kept.objects, kept.text)  # '... but the blue
+            kept = Keep(kept_back(ctx.objects) or kept.objects, kept.text)  # '... but the blue
         return _done(ctx, kept)  # one, leave that one alone': the exception
     if stacking.is_stack_verb(verb, toks) or any(t.text in _PILED for t in toks):
         return _done(ctx, stacking.parse_stack(toks, verb, ctx.objects))
@@ -262,6 +263,8 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
         obj_toks = obj_toks[:-1] if inside is not None else obj_toks
         obj_toks, alternatives = _alternative_dest(obj_toks, di, toks)
         objects = _objects(obj_toks, ctx, verb)
+        if objects.alternatives and ctx.any_will_do:
+            objects = objects.with_(choice=True)  # 'the apple or the pear, whichever'
         relation = "in" if inside is not None and inside.text.startswith("in") else "on"
         nearest = (objects.nearest,) if objects.nearest else ()
         anchor = pile_top(ctx, relation) or (ctx.dest[:1] if ctx.dest else ()) or nearest
@@ -333,7 +336,7 @@ def _objects(obj_toks: list[Token], ctx: Context, verb: Token | None) -> Ref:
         what = "it" if verb is None else f"{verb.text}"
         raise Unclear(f"what should I {what}? Say which objects, e.g. 'the apple'")
     if ref.pronoun:
-        ref = _antecedent(ref, ctx)
+        ref = antecedent(ref, ctx)
     if ref.ordinal is not None and ref.generic and not ref.categories and ctx.objects:
         # 'two blocks on the plate and the third one in the box': the one left of those
         ref = ref.with_(categories=ctx.objects.categories, rest=True)
@@ -348,30 +351,6 @@ def _objects(obj_toks: list[Token], ctx: Context, verb: Token | None) -> Ref:
         # 'two fruits on the red plate and the rest on the white one': the rest of the fruit
         ref = ref.with_(categories=before.categories, tags=before.tags)
     return ref
-
-
-def _kept_back(last: Ref | None) -> Ref | None:
-    """What 'them' / 'it' in a leave-alone after an exception means: the exception."""
-    if last is None or not last.exclude:
-        return last
-    if len(last.exclude) == 1:
-        return last.exclude[0]  # 'every block but the blue one, leave that one alone'
-    return Ref(words="them", names=tuple(n for x in last.exclude for n in x.names),
-               categories=tuple(c for x in last.exclude for c in x.categories),
-               plural=True)  # fmt: skip
-
-
-def _antecedent(ref: Ref, ctx: Context) -> Ref:
-    for m in reversed(ctx.mentions):
-        if not m.taken:
-            m.taken = True
-            return m.ref
-    if ctx.objects is None:
-        raise Unclear("Which object do you mean by 'it'?", slot="it")
-    said = ctx.objects
-    if not ref.plural and said.plural and len(said.exclude) == 1 and not said.exclude[0].plural:
-        return said.exclude[0]  # 'all the blocks except the green one, and put it in the bowl'
-    return said
 
 
 _FETCH = frozenset({"get", "fetch", "bring", "take", "grab", "hold", "lift", "getting"})

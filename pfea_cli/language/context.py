@@ -23,6 +23,8 @@ class Context:
     relation: str = ""
     last: Action | None = None
     mentions: list[Mention] = field(default_factory=list)
+    any_will_do: bool = False
+    """'whichever', 'either', 'doesn't matter which' was said: of 'X or Y', one will do."""
 
 
 def use(toks: list[Token]) -> None:

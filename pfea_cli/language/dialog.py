@@ -111,10 +111,19 @@ def substitute_choice(instruction: str, phrase: str, choice: str) -> str:
     return f"{instruction[: m.start()]}the {choice}{instruction[m.end() :]}"
 
 
+_BOTH = re.compile(
+    r"^(?:uh |um |oh )?(?:both|all|the two|both together|together|all of them|both of "
+    r"them|the two of them|them both|them)(?: of them)?(?: please)?$",
+    re.I,
+)
+
+
 def fill_slot(instruction: str, slot: str, answer: str) -> str:
     """The instruction completed by an answer: `slot` ('it') replaced by it, or the answer
     added at the end when there is no slot ('put the apple' + 'in the box')."""
     answer = answer.strip().rstrip(".!")
+    if slot == "it" and _BOTH.match(answer):
+        answer = "them"  # 'Do you mean the cup and the plate, or one of them?' - 'both'
     if slot:
         m = list(re.finditer(rf"\b{re.escape(slot)}\b", instruction, re.I))
         if m:

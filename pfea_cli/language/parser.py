@@ -25,7 +25,7 @@ def parse(text: str) -> Command:
     toks = tokenize(text)
     if not any(not t.function for t in toks):
         raise Unclear("I didn't catch an instruction; say for example 'put the apple on the plate'")
-    ctx = Context()
+    ctx = Context(any_will_do=any(t.kind == "CHOICE" for t in toks))
     out: list[Action] = []
     _discourse_openers(toks)
     for sentence in _corrections_joined(sentences(toks)):

@@ -37,7 +37,8 @@ def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
         refs = [r for r in (parse_ref(a, pronouns) for a in alts) if r is not None]
         refs = _share_head(refs)
         if len(refs) > 1:
-            return Ref(words=_words(toks), choice=True, alternatives=tuple(refs),
+            free = any(t.text == "either" for t in toks)  # 'either A or B': any will do
+            return Ref(words=_words(toks), choice=free, alternatives=tuple(refs),
                        exclude=tuple(acc.exclude))  # fmt: skip
     _read(toks, acc, pronouns)
     if not _names_anything(acc):

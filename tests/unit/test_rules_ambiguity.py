@@ -1,0 +1,70 @@
+"""Which thing a sentence means when it could mean two: 'it' after two things said by name, 'X
+or Y' without 'either'/'whichever' (asked, nothing moves), and a later clause that moves an
+object an earlier one already placed (both moves happen; only the last place is the goal)."""
+
+from __future__ import annotations
+
+import pytest
+
+from pfea_cli.agent.rules import RulesBrain
+from pfea_cli.language import dialog
+from tests.unit.test_rules_understanding import TOOLS, moves
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "take the hammer and the wrench and put it in the box",
+        "the hammer and the wrench, put it in the box",
+        "grab the hammer or the wrench and put it in the box",
+        "put the hammer or the wrench in the box",
+    ],
+)
+def test_it_or_or_between_two_things_is_asked(text) -> None:
+    plan = RulesBrain().plan(text, TOOLS)
+    assert not plan.steps
+    assert plan.asks
+    assert "hammer" in plan.message and "wrench" in plan.message
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "put either the hammer or the wrench in the box",
+        "put the hammer or the wrench in the box, whichever you like",
+    ],
+)
+def test_either_one_will_do_moves_one(text) -> None:
+    assert len(moves(text, TOOLS)) == 1
+
+
+def test_them_after_two_things_is_both() -> None:
+    got = moves("take the hammer and the wrench and put them in the box", TOOLS)
+    assert set(got) == {("hammer", "box"), ("wrench", "box")}
+
+
+def test_a_later_place_for_the_same_object_is_kept_and_is_the_goal() -> None:
+    plan = RulesBrain().plan("put the hammer in the box and then put it next to the pliers", TOOLS)
+    assert [s.skill for s in plan.steps] == ["pick_place", "put_near"]
+    places = [c for c in plan.goal if c["pred"] in ("in", "near")]
+    assert places == [{"pred": "near", "objects": ["hammer"], "reference": "pliers"}]
+
+
+def test_a_step_is_not_skipped_as_done_after_its_object_moved() -> None:
+    """The wrench lies next to the pliers already; after it goes in the box, 'next to the
+    pliers' no longer holds, so that step is still done."""
+    plan = RulesBrain().plan("put the wrench in the box, then put it next to the pliers", TOOLS)
+    assert [s.skill for s in plan.steps] == ["pick_place", "put_near"]
+
+
+def test_picking_up_what_was_just_placed_asks_where() -> None:
+    plan = RulesBrain().plan("put the hammer in the box and then take it out", TOOLS)
+    assert not plan.steps
+    assert plan.asks
+
+
+def test_both_as_the_answer_means_them() -> None:
+    text = "take the hammer and the wrench and put it in the box"
+    plan = RulesBrain().plan(text, TOOLS)
+    answered = dialog.fill_slot(text, plan.ambiguous, "both of them")
+    assert set(moves(answered, TOOLS)) == {("hammer", "box"), ("wrench", "box")}
