@@ -117,6 +117,8 @@ def _base(ref: Ref, scene: Scene, pool: list[ObjectView]) -> list[ObjectView]:
     if ref.categories:
         chosen += [o for o in pool if o.category in ref.categories and o not in chosen]
     if ref.rest:
+        if ref.plural and not (ref.names or scene.taken or scene.kept or scene.rest_of is not None):
+            raise Refusal(f"other than which? Say which ones you mean by '{ref.words}'", asks=True)
         base = scene.rest_of if scene.rest_of is not None else pool
         left = [o for o in base if o.name not in scene.taken and o in pool]
         return [o for o in left if not ref.categories or o.category in ref.categories]

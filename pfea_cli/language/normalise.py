@@ -45,15 +45,7 @@ def normalise(text: str) -> list[str]:
         s,
     )
     s = _misheard(s)
-    # 'the largest at the bottom working up to the smallest': the smallest on top
-    s = re.sub(r",? (?:working|going|building|moving|and so on|all the way)(?: all the way)? up to "
-               r"(the \w+(?: one)?)\b", r" and \1 on top", s)  # fmt: skip
-    # 'the green block at the base of a tower': at the bottom
-    s = re.sub(r"\bat the (?:base|bottom|foot) of (?:a|the|one) (?:little |single )?"
-               r"(?:tower|stack|pile)\b", "at the bottom", s)  # fmt: skip
-    # '... and leave them as two little towers': how the stacks end up, said again
-    s = re.sub(r"[,.]? ?(?:and )?leave (?:them|it|those) (?:as|like|in) (?:two|2|three|separate)"
-               r"(?: little| small| separate)? (?:towers|stacks|piles)\b", "", s)  # fmt: skip
+    s = _towers(s)
     # 'one block per bowl', 'two per plate': one in each bowl
     s = re.sub(r"\b(one|two|three|1|2|3) (?:\w+ )?per\b", r"\1 in each", s)
     # 'the thing on the left end': on the far left
@@ -88,6 +80,28 @@ def normalise(text: str) -> list[str]:
         w = PUNCT.get(w, w)
         words += w.split()
     return _elided_counts(words)
+
+
+def _towers(s: str) -> str:
+    """How people describe a stack's layers, in the form the stack grammar reads."""
+    # 'the largest at the bottom working up to the smallest': the smallest on top
+    s = re.sub(r",? (?:working|going|building|moving|and so on|all the way)(?: all the way)? up to "
+               r"(the \w+(?: one)?)\b", r" and \1 on top", s)  # fmt: skip
+    # 'the green block at the base of a tower': at the bottom
+    s = re.sub(r"\bat the (?:base|bottom|foot) of (?:a|the|one) (?:little |single )?"
+               r"(?:tower|stack|pile)\b", "at the bottom", s)  # fmt: skip
+    # '... and leave them as two little towers': how the stacks end up, said again
+    s = re.sub(r"[,.]? ?(?:and )?leave (?:them|it|those) (?:as|like|in) (?:two|2|three|separate)"
+               r"(?: little| small| separate)? (?:towers|stacks|piles)\b", "", s)  # fmt: skip
+    # 'make two towers: the triangle on the square, ...': the placements say what the towers are
+    s = re.sub(r"\b(?:make|build|do|create) (?:me )?(?:two|2|three|3|a couple of|a few|some|"
+               r"separate) (?:little |small |separate )?(?:towers|stacks|piles)\b ?[,:;.]? ?"
+               r"(?:with |of |like this |like so )?", "", s)  # fmt: skip
+    # 'stack the blocks, triangle last': the last one goes on top
+    s = re.sub(r"\b(stack|pile|tower|top of each other|on one another)\b(.*?),? (?:with )?"
+               r"((?:the )?\w+(?: block| one| letter)?) (?:last|at the end)\b",
+               r"\1\2 with \3 on top", s)  # fmt: skip
+    return s
 
 
 _HEARD_VERB = {"sack": "stack", "tack": "stack", "stap": "stack", "stuck": "stack",

@@ -158,16 +158,18 @@ def _finish(out: list[Action], ctx: Context) -> list[Action]:
     error; everything else is already an action."""
     for m in ctx.mentions:
         if not m.taken:
-            raise Unclear(
-                f"what should I do with the {m.ref.words}? Say for example "
-                f"'put the {m.ref.words} in the box'"
-            )
+            said = m.ref.words.removeprefix("the ")
+            raise Unclear(f"what should I do with the {said}? Say for example 'put the {said} in "
+                          "the box'")  # fmt: skip
     if not out:
         raise Unclear(f"I don't know what to do; {CAN_DO}")
     return [a for a in out if not (isinstance(a, Keep) and not a.objects.describes_anything)]
 
 
 def _check_leftovers(toks: list[Token]) -> None:
+    it = next((t for t in toks if t.text in ("it", "them") and not t.used), None)
+    if it is not None:
+        raise Unclear(f"Which object do you mean by '{it.text}'?", (it.text,), slot=it.text)
     left = [t for t in toks if not t.used and not t.function and t.kind not in ("NEG",)]
     left = [t for t in left if not (t.kind == "QUANT" and t.value == "only")]
     if not left:

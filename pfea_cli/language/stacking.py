@@ -271,7 +271,7 @@ def _sequence(body: list[Token], ends: dict[str, Ref]) -> tuple[Ref, ...]:
             parts[-1].append(t)
     parts = parts[1:]  # before the first 'then': the objects, not a layer
     middle = [parse_ref(p) for p in parts if p and parse_ref(copy_tokens(p)) is not None]
-    refs = [r for r in middle if r is not None]
+    refs = [_layer(r) for r in middle if r is not None]
     if not refs:
         return ()
     for p in parts:
@@ -280,6 +280,13 @@ def _sequence(body: list[Token], ends: dict[str, Ref]) -> tuple[Ref, ...]:
     seq = ([ends["bottom"]] if "bottom" in ends else []) + refs
     seq += [ends["top"]] if "top" in ends else []
     return tuple(seq)
+
+
+def _layer(ref: Ref) -> Ref:
+    """'..., blue in the middle, red on top': 'in the middle' is the layer's place in the
+    tower, not which blue thing."""
+    middle = ref.superlative is not None and ref.superlative[0] == "middle"
+    return ref.with_(superlative=None) if middle else ref
 
 
 def parse_line(

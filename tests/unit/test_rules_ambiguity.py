@@ -68,3 +68,13 @@ def test_both_as_the_answer_means_them() -> None:
     plan = RulesBrain().plan(text, TOOLS)
     answered = dialog.fill_slot(text, plan.ambiguous, "both of them")
     assert set(moves(answered, TOOLS)) == {("hammer", "box"), ("wrench", "box")}
+
+
+def test_a_pronoun_no_clause_took_is_asked_about() -> None:
+    plan = RulesBrain().plan("put the wrench in the box with it", TOOLS)
+    assert not plan.steps and plan.asks and "'it'" in plan.message
+
+
+def test_the_other_two_with_nothing_said_before_is_asked() -> None:
+    plan = RulesBrain().plan("put the other two in the box", TOOLS)
+    assert not plan.steps and plan.asks
