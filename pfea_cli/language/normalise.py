@@ -38,6 +38,7 @@ def normalise(text: str) -> list[str]:
     s = s.replace("-", " ").replace("/", " ").replace("&", " and ")
     s = re.sub(r"(\d)(st|nd|rd|th)\b", r"\1", s)
     s = re.sub(r"\b(left|right)[ -]hand\b", r"\1", s)  # 'the left-hand side', 'right hand'
+    s = re.sub(r"\b(on|to|at) the (left|right) side\b", r"\1 the \2", s)  # 'on the left side'
     # 'to its left', 'on their right': to the left of it / them
     s = re.sub(
         r"\b(?:to|on|at) (its|their) (left|right)\b",

@@ -188,6 +188,18 @@ SUPERLATIVES: dict[str, tuple[str, str]] = {
     "farthest from you": ("front", "max"), "furthest from you": ("front", "max"),
     "farthest from me": ("front", "min"), "furthest from me": ("front", "min"),
 }  # fmt: skip
+for _side, _q in (("left", ("left", "max")), ("right", ("right", "max")),
+                  ("front", ("front", "max")), ("back", ("front", "min"))):  # fmt: skip
+    for _form in ("furthest to the {}", "farthest to the {}", "furthest on the {}",
+                  "farthest on the {}", "most to the {}", "the most to the {}",
+                  "furthest over to the {}", "farthest over to the {}", "all the way to the {}",
+                  "all the way on the {}", "all the way over on the {}", "way over on the {}",
+                  "way over to the {}", "closest to the {} edge", "nearest the {} edge",
+                  "nearest to the {} edge", "closest to the {}", "nearest the {}",
+                  "nearest to the {}", "furthest {}", "farthest {}"):  # fmt: skip
+        SUPERLATIVES.setdefault(_form.format(_side), _q)
+SUPERLATIVES.update({"furthest forward": ("front", "max"), "farthest forward": ("front", "max"),
+                     "most forward": ("front", "max")})  # fmt: skip
 """Adjectives that pick one object by a measured quantity: (quantity, max|min)."""
 
 NEAREST = ("closest to", "nearest to", "nearest", "closest", "nearer to", "closer to")
