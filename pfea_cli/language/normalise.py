@@ -130,9 +130,31 @@ def _misheard(s: str) -> str:
     s = re.sub(r"\bthe very (?=top|bottom)", "the ", s)
     # 'in abc order', 'in a to z order': alphabetical
     s = re.sub(r"\b(?:abc|a b c|a to z|a through z)(?= order\b)", "alphabetical", s)
+    # 'the eff', 'letters aitch and pee': a letter spelled out (as a recogniser writes it)
+    s = re.sub(r"\b(the|letter|letters|and|or|a|an|on|of|with) (ay|bee|dee|eff|gee|aitch|haitch|"
+               r"jay|kay|ell|pee|cue|ess|tee|vee|ex|zed|zee)\b",
+               lambda m: f"{m.group(1)} {_SPELLED[m.group(2)]}", s)  # fmt: skip
+    s = re.sub(r"\b(ay|bee|dee|eff|gee|aitch|haitch|jay|kay|ell|pee|cue|ess|tee|vee|ex|zed|zee)"
+               r"(?= (?:and|or|block|blocks)\b)", lambda m: _SPELLED[m.group(1)], s)  # fmt: skip
+    # 'put em in the box': them
+    s = re.sub(r"(?<!the )(?<!letter )\bem\b", "them", s)
+    # 'the block that says h', 'the one marked p', 'the capital a', 'the block with an a on it'
+    s = re.sub(r"\b(block|one|cube|letter)s? (?:that says|that reads|saying|marked|labelled|"
+               r"labeled|showing|with the letter|with an?) ([a-z])(?: on it)?\b", r"letter \2",
+               s)  # fmt: skip
+    s = re.sub(r"\b(?:capital|uppercase|upper case|big letter) ([a-z])\b", r"\1", s)
+    # 'the letter closest to the end of the alphabet': the last one in alphabetical order
+    s = re.sub(r"\b(?:closest|nearest) to the (?:end|start|beginning) of the alphabet\b",
+               lambda m: "last in the alphabet" if "end" in m.group(0) else "first in the alphabet",
+               s)  # fmt: skip
     # 'place summer fruits into the white plate': some of the fruits
     return re.sub(r"\bsummer (?=fruits?|things|blocks|items|tools|snacks)", "some of the ", s)
 
+
+_SPELLED = {"ay": "a", "bee": "b", "dee": "d", "eff": "f", "gee": "g", "aitch": "h",
+            "haitch": "h", "jay": "j", "kay": "k", "ell": "l", "pee": "p", "cue": "q", "ess": "s",
+            "tee": "t", "vee": "v", "ex": "x", "zed": "z", "zee": "z"}  # fmt: skip
+"""Letter names as words."""
 
 COUNTED_NOUNS = frozenset({"corners", "corner", "sides", "side", "edges", "edge", "points",
                             "vertices", "legs", "holes"})  # fmt: skip
