@@ -60,7 +60,8 @@ def destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Ac
     refs = _earlier_place(dest, ctx) or _dest_refs(
         dest, relation, ctx, objects, top="top" in rel.text
     )
-    moved = [r for r in refs if r.exclude]  # 'put every letter in the box except H'
+    moved = [r for r in refs if r.exclude and not _among_places(r)]  # 'every letter in the box
+    # except H': the exception is of the objects
     if moved:
         objects = objects.with_(
             exclude=objects.exclude + tuple(x for r in moved for x in r.exclude)
@@ -69,6 +70,25 @@ def destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Ac
     if relation == "between" and (len(refs) == 1 and refs[0].plural or objects.plural):
         spread = True  # 'split the blocks between the plate and the box'
     return Place(objects, relation, refs, per_dest=per_dest, spread=spread, text=text)
+
+
+def _among_places(r: Ref) -> bool:
+    """'in any bowl except the green one', 'in a bowl other than the red bowl': the exception is
+    one of the places (a thing of the destination's kind, or 'the X one' after 'any'/'a')."""
+    kinds = set(r.categories)
+    names = {n for group in r.names for n in group}
+    if not (kinds or names):
+        return False
+    loose = not r.definite or r.quantity == "any"
+
+    def of_this_kind(x: Ref) -> bool:
+        if x.names:
+            return all(group <= names for group in x.names)
+        if x.categories:
+            return set(x.categories) <= kinds
+        return loose  # 'the green one'
+
+    return all(of_this_kind(x) for x in r.exclude)
 
 
 def _can_do() -> str:

@@ -147,6 +147,13 @@ def _misheard(s: str) -> str:
     s = re.sub(r"\b(?:closest|nearest) to the (?:end|start|beginning) of the alphabet\b",
                lambda m: "last in the alphabet" if "end" in m.group(0) else "first in the alphabet",
                s)  # fmt: skip
+    # 'in the bowls but not the matching ones', '..., just not its own colour': a mismatch
+    s = re.sub(r"\b(bowls?|plates?)[,]? (?:but |just |only |as long as it's |so long as it's )?"
+               r"not (?:in )?(?:the |their |its )?(?:matching (?:ones?|bowls?|plates?)|"
+               r"(?:ones?|bowls?|plates?) (?:of|in|with) (?:the same|their own|its own|their|its)"
+               r" colou?rs?|(?:ones?|bowls?|plates?) that match(?:es)?(?: it| them| their colou?rs?"
+               r"| its colou?r)?|(?:its|their) own colou?rs?|(?:its|their) colou?rs?|same colou?r)"
+               r"(?: ones?| bowls?)?\b", r"\1 that don't match their color", s)  # fmt: skip
     # 'place summer fruits into the white plate': some of the fruits
     return re.sub(r"\bsummer (?=fruits?|things|blocks|items|tools|snacks)", "some of the ", s)
 
