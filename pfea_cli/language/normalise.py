@@ -25,6 +25,7 @@ SPELLING = {
     "dont": "don't", "doesnt": "doesn't", "isnt": "isn't", "arent": "aren't",
     "didnt": "did not", "cant": "can not", "wont": "will not", "shouldnt": "should not",
     "mustnt": "must not", "wouldnt": "would not", "couldnt": "could not",
+    "thatd": "that'd", "itd": "it'd", "id": "i'd", "youd": "you'd",
 }  # fmt: skip
 DIGITS = {"1": "one", "2": "two", "3": "three", "4": "four", "5": "five", "6": "six",
           "7": "seven", "8": "eight"}  # fmt: skip
@@ -46,7 +47,12 @@ def normalise(text: str) -> list[str]:
         s,
     )
     s = _misheard(s)
+    # 'right so i need ...', 'ok right, put ...': 'right' opening a sentence is no side
+    s = re.sub(r"(^|[.!?] *)((?:ok |okay |so |um |uh |and |well )*)right\b(?! *(?:of|side|hand|one|"
+               r"ones|block|blocks|plate|bowl|bowls|most|end|corner|edge|to|at|on|in|next))",
+               r"\1\2", s)  # fmt: skip
     s = _towers(s)
+    s = _said_as_wishes(s)
     # 'one block per bowl', 'two per plate': one in each bowl
     s = re.sub(r"\b(one|two|three|1|2|3) (?:\w+ )?per\b", r"\1 in each", s)
     # 'the thing on the left end': on the far left
@@ -83,6 +89,22 @@ def normalise(text: str) -> list[str]:
     return _elided_counts(words)
 
 
+def _said_as_wishes(s: str) -> str:
+    """'the lemon can go on the plate', 'i would like the apple to go next to the cup': the
+    placement, said as what may or should happen."""
+    # 'the lemon can go on the plate': goes
+    s = re.sub(r"\b(?:can|could|should|will|must|shall|may|might|has to|have to|needs to|need to)"
+               r" (?:go|be put|be placed|be moved|end up|sit)\b", "go", s)  # fmt: skip
+    # 'next to the box on the left': to the left of the box
+    s = re.sub(r"\b(?:next to|beside|by) (the (?:\w+ )?\w+) on (?:the|its|their) (left|right)"
+               r"(?: side)?\b", r"to the \2 of \1", s)  # fmt: skip
+    # 'i would like the apple to go next to the cup': put the apple next to the cup
+    s = re.sub(r"\b(?:i would like|i'd like|id like|i want|i need|i'd love|i would love) ((?:the |"
+               r"all the |both )[a-z ]+?) to (?:go|be|end up|sit|get put|be put|be placed) ",
+               r"put \1 ", s)  # fmt: skip
+    return s
+
+
 def _towers(s: str) -> str:
     """How people describe a stack's layers, in the form the stack grammar reads."""
     # 'the largest at the bottom working up to the smallest': the smallest on top
@@ -98,6 +120,10 @@ def _towers(s: str) -> str:
     s = re.sub(r"\b(?:make|build|do|create) (?:me )?(?:two|2|three|3|a couple of|a few|some|"
                r"separate) (?:little |small |separate )?(?:towers|stacks|piles)\b ?[,:;.]? ?"
                r"(?:with |of |like this |like so )?", "", s)  # fmt: skip
+    # 'stack the letters so the a is at the bottom the f is on top of it then the h': then the f
+    if re.search(r"\b(?:stack|tower|pile)", s):
+        s = re.sub(r"(?:,? (?:and|then))?,? ((?:the )?\w+(?: block| one| letter)?) (?:is|goes|sits)"
+                   r" on(?: top of)? (?:it|that|that one)\b", r" then \1", s)  # fmt: skip
     # 'stack the blocks, triangle last': the last one goes on top
     s = re.sub(r"\b(stack|pile|tower|top of each other|on one another)\b(.*?),? (?:with )?"
                r"((?:the )?\w+(?: block| one| letter)?) (?:last|at the end)\b",

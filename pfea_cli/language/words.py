@@ -36,6 +36,11 @@ FILLERS = (
     "all i need is", "all i want is", "for you to", "that's it", "that is it", "that's all",
     "that is all", "and that's it", "a bit", "a little bit", "lastly", "last of all",
     "finally", "to finish", "to finish off",
+    "hi", "hello", "hi there", "hello there", "hey there", "thanks a lot", "thanks so much",
+    "thank you so much", "thanks a bunch", "much appreciated", "maybe", "perhaps", "at all",
+    "that'd be great", "that would be great", "that'd be lovely", "that would be lovely",
+    "that'd be nice", "that would be nice", "if you can also", "great", "awesome", "lovely",
+    "good job", "nice one", "could you maybe", "can you maybe", "i guess", "i think",
 )  # fmt: skip
 """Words that carry no content in a command. 'then', 'first', 'too', 'it', 'there' are also
 read by the parser where they matter (sequence, 'X too', pronouns); left over, they are filler."""

@@ -1,0 +1,44 @@
+"""Long, chatty commands: greetings and closings ('hi there', 'thanks a lot', 'that'd be
+great'), wishes ('i would like the apple to go next to the cup', 'the lemon can go on the white
+plate'), 'right' opening a sentence (no side: 'right so i need the hammer and the wrench...'
+moved only the wrench), 'next to the box on the left', and a tower told layer by layer ('the f
+is on top of it')."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.unit.test_rules_understanding import FRUIT, LETTERS, PLATES, TOOLS, moves
+
+
+@pytest.mark.parametrize(
+    "text, obs, expected",
+    [
+        ("hi there so what i would like is for you to take the apple and the strawberry and put "
+         "them both on the red plate and then the lemon and the orange can go on the white plate "
+         "thanks a lot", PLATES,
+         {("apple", "red plate"), ("strawberry", "red plate"), ("lemon", "white plate"),
+          ("orange", "white plate")}),
+        ("okay could you please grab the pear first and put it on the plate and after that i "
+         "would like the apple to go next to the cup but leave the orange exactly where it is "
+         "thank you", FRUIT, {("pear", "plate"), ("apple", "cup", "")}),
+        ("right so i need the hammer and the wrench in the box, the pliers can go next to the "
+         "box on the left and please dont touch the screwdriver at all", TOOLS,
+         {("hammer", "box"), ("wrench", "box"), ("pliers", "box", "left")}),
+        ("could you maybe stack the letter a on top of the letter f and then if you can also put "
+         "the h on top of the a thatd be great", LETTERS,
+         {("letter A block", "letter F block"), ("letter H block", "letter A block")}),
+    ],
+)  # fmt: skip
+def test_long_chatty_commands(text, obs, expected) -> None:
+    assert set(moves(text, obs)) == expected
+
+
+def test_a_tower_told_layer_by_layer() -> None:
+    text = ("i would like you to stack the letters so that the a is at the bottom the f is on top "
+            "of it then the h and finally the p at the very top")  # fmt: skip
+    assert moves(text, LETTERS) == [
+        ("letter F block", "letter A block"),
+        ("letter H block", "letter F block"),
+        ("letter P block", "letter H block"),
+    ]
