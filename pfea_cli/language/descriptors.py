@@ -19,6 +19,8 @@ _PLURAL_GENERIC = frozenset({"things", "objects", "items", "stuff", "everything"
                              "the lot", "whole lot", "everything else", "all the rest",
                              "anything", "whatever"})  # fmt: skip
 
+_ONE_THING = frozenset({"thing", "item", "object", "piece", "one"})
+
 
 @dataclass
 class Acc:
@@ -54,6 +56,8 @@ class Acc:
     """The last word read was negated ('not red' ... 'or blue')."""
     one: bool = False
     """Said with 'a' / 'an'."""
+    mass: bool = False
+    """Plural only because of a mass noun ('the stationery'): 'the stationery item' is one."""
 
 
 def letter_names() -> dict[str, str]:
@@ -84,11 +88,14 @@ def _letter_name(t: Token, acc: Acc, negate: bool) -> None:
 def _category(t: Token, acc: Acc, negate: bool) -> None:
     (acc.not_categories if negate else acc.categories).append(t.value)
     mass = t.text in MASS_NOUNS and not acc.one  # 'the fruit' is all of it; 'a fruit' is one
+    acc.mass = mass and not acc.plural and not t.text.endswith("s")
     acc.plural = acc.plural or t.text.endswith("s") or mass
 
 
 def _generic(t: Token, acc: Acc, negate: bool) -> None:
     acc.generic = True
+    if acc.mass and t.text in _ONE_THING:  # 'the stationery item', 'the food thing': one
+        acc.plural = acc.mass = False
     acc.plural = acc.plural or t.text in _PLURAL_GENERIC
     if t.text in ("everything else", "all the rest"):  # 'the cookie and everything else edible'
         acc.rest = True
@@ -108,7 +115,9 @@ def _tag(t: Token, acc: Acc, negate: bool) -> None:
     (acc.not_tags if negate else acc.tags).append(t.value)
     if not negate:  # 'the sweets', 'the candy': a tag said as a noun, all of them
         noun = t.text.endswith("s") and not t.text.endswith(("ss", "us", "is"))  # not 'citrus'
-        acc.plural = acc.plural or noun or (t.text in MASS_NOUNS and not acc.one)
+        mass = t.text in MASS_NOUNS and not acc.one
+        acc.mass = mass and not (acc.plural or noun)
+        acc.plural = acc.plural or noun or mass
 
 
 def _symmetry(t: Token, acc: Acc, negate: bool) -> None:

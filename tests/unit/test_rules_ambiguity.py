@@ -8,7 +8,7 @@ import pytest
 
 from pfea_cli.agent.rules import RulesBrain
 from pfea_cli.language import dialog
-from tests.unit.test_rules_understanding import TOOLS, moves
+from tests.unit.test_rules_understanding import TOOLS, moves, scene
 
 
 @pytest.mark.parametrize(
@@ -78,3 +78,21 @@ def test_a_pronoun_no_clause_took_is_asked_about() -> None:
 def test_the_other_two_with_nothing_said_before_is_asked() -> None:
     plan = RulesBrain().plan("put the other two in the box", TOOLS)
     assert not plan.steps and plan.asks
+
+
+@pytest.mark.parametrize(
+    "text, obs",
+    [
+        ("grab the stationery item and drop it in the box",
+         scene("binder_clip", "stapler", "eraser", "tape_roll", "marker", "box")),
+        ("put the food item in the box", scene("chips", "chocolate_bar", "cookie", "box")),
+    ],
+)  # fmt: skip
+def test_one_item_of_a_mass_noun_is_one_and_asked(text, obs) -> None:
+    plan = RulesBrain().plan(text, obs)
+    assert not plan.steps and len(plan.choices) > 1
+
+
+def test_the_mass_noun_alone_is_still_all_of_it() -> None:
+    got = moves("put the food in the box", scene("chips", "chocolate_bar", "cookie", "box"))
+    assert len(got) == 3
