@@ -202,6 +202,9 @@ def _filters(ref: Ref, chosen: list[ObjectView]) -> list[ObjectView]:
         tests.append(lambda o: o.attributes.get("symmetric") is ref.symmetric)
     if ref.sides is not None:
         tests.append(lambda o: o.attributes.get("sides") == ref.sides)
+    if ref.sides_range is not None:
+        lo, hi = ref.sides_range
+        tests.append(lambda o: lo <= int(o.attributes.get("sides") or 0) <= hi)
     if ref.letter_before:
         tests.append(lambda o: bool(_letter(o)) and _letter(o) < ref.letter_before)
     if ref.letter_after:

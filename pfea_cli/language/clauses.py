@@ -96,6 +96,11 @@ def dest_index(toks: list[Token]) -> int | None:
             return k
         if head.text in ("it", "them", "there", "one", "that"):
             return k
+        if (
+            head.kind == "SUP" and head is after[-1] and t.value in ("in", "on")
+            and head.value[0] in ("size", "height", "length", "sides")
+        ):  # fmt: skip
+            return k  # 'put the smallest on the biggest'
     return None
 
 

@@ -43,6 +43,7 @@ class Acc:
     count: int | None = None
     ordinal: int | None = None
     sides: int | None = None
+    sides_range: tuple[int, int] | None = None
     symmetric: bool | None = None
     superlative: tuple[str, str] | None = None
     nearest: Ref | None = None

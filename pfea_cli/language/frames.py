@@ -29,6 +29,8 @@ class Ref:
     """'the block that isn't red or blue'."""
     symmetric: bool | None = None
     sides: int | None = None
+    sides_range: tuple[int, int] | None = None
+    """'with more than four sides': (5, 99); 'at most four corners': (0, 4)."""
     letter_before: str = ""
     letter_after: str = ""
     superlative: tuple[str, str] | None = None
@@ -68,7 +70,8 @@ class Ref:
             self.names or self.categories or self.generic or self.colors or self.tags
             or self.not_tags or self.not_categories or self.not_colors or self.rest or self.pronoun
             or self.symmetric is not None or self.sides is not None or self.superlative
-            or self.nearest or self.letter_before or self.letter_after or self.alternatives
+            or self.sides_range or self.nearest or self.letter_before or self.letter_after
+            or self.alternatives
         )  # fmt: skip
 
 

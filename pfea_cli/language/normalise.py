@@ -92,6 +92,10 @@ def normalise(text: str) -> list[str]:
 def _said_as_wishes(s: str) -> str:
     """'the lemon can go on the plate', 'i would like the apple to go next to the cup': the
     placement, said as what may or should happen."""
+    # 'with four or more sides': at least four
+    s = re.sub(r"\b(\w+) or (more|fewer|less) (sides|corners|edges)\b",
+               lambda m: f"at {'least' if m.group(2) == 'more' else 'most'} {m.group(1)} "
+               f"{m.group(3)}", s)  # fmt: skip
     # 'the lemon can go on the plate': goes
     s = re.sub(r"\b(?:can|could|should|will|must|shall|may|might|has to|have to|needs to|need to)"
                r" (?:go|be put|be placed|be moved|end up|sit)\b", "go", s)  # fmt: skip

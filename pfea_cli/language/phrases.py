@@ -109,7 +109,8 @@ def _names_anything(acc: Acc) -> bool:
         acc.names or acc.categories or acc.generic or acc.colors or acc.tags or acc.rest
         or acc.pronoun or acc.not_tags or acc.not_categories or acc.not_colors
         or acc.symmetric is not None
-        or acc.sides is not None or acc.superlative or acc.letter_before or acc.letter_after
+        or acc.sides is not None or acc.sides_range or acc.superlative or acc.letter_before
+        or acc.letter_after
     )  # fmt: skip
 
 
@@ -174,6 +175,7 @@ def _ref(acc: Acc, toks: list[Token]) -> Ref:
         not_colors=tuple(acc.not_colors),
         symmetric=acc.symmetric,
         sides=acc.sides,
+        sides_range=acc.sides_range,
         letter_before=acc.letter_before,
         letter_after=acc.letter_after,
         superlative=acc.superlative,
@@ -227,6 +229,10 @@ def _step(toks: list[Token], k: int, acc: Acc, pronouns: bool) -> int:
             if kind == "FARTHEST":
                 acc.superlative = ("far", "max")
             return len(toks)
+    bounded = _side_bounds(toks, k)
+    if bounded is not None:  # 'with more than four sides', 'at least five corners'
+        n, lo, hi = bounded
+        return _mark(acc, k, n, toks, sides_range=(lo, hi))
     if kind == "QUANT" and nxt is not None and nxt.is_("ORDER", "sided"):
         return _mark(acc, k, 2, toks, sides=t.value)
     if (
@@ -255,6 +261,37 @@ def _step(toks: list[Token], k: int, acc: Acc, pronouns: bool) -> int:
     if kind == "REL" and t.value in ("on", "in", "out_of") and nxt is not None:
         return _location(toks, k, acc)
     return _word(t, toks, k, acc, pronouns)
+
+
+_MORE = frozenset({"more", "over", "above"})
+_FEWER = frozenset({"fewer", "less", "under", "below"})
+
+
+def _side_bounds(toks: list[Token], k: int) -> tuple[int, int, int] | None:
+    """(tokens read, low, high) for 'more than four sides', 'over four corners', 'fewer than
+    five sides', 'at least five', 'at most four'."""
+    words = [t.text for t in toks[k : k + 4]]
+    if len(words) >= 4 and words[1] == "than" and (words[0] in _MORE or words[0] in _FEWER):
+        lead = 2
+    elif len(words) >= 3 and words[0] in ("over", "under"):
+        lead = 1
+    elif len(words) >= 4 and words[:2] in (["at", "least"], ["at", "most"]):
+        lead = 2
+    else:
+        return None
+    if k + lead + 1 >= len(toks):
+        return None
+    num, noun = toks[k + lead], toks[k + lead + 1]
+    if num.kind != "QUANT" or not isinstance(num.value, int):
+        return None
+    if noun.text not in _SIDES_WORDS:
+        return None
+    n = num.value
+    if words[0] in _MORE:
+        return lead + 2, n + 1, 99
+    if words[0] in _FEWER:
+        return lead + 2, 0, n - 1
+    return (lead + 2, n, 99) if words[1] == "least" else (lead + 2, 0, n)
 
 
 def _mark(acc: Acc, k: int, n: int, toks: list[Token], **set_: object) -> int:
