@@ -263,6 +263,7 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
         obj_toks = obj_toks[:-1] if inside is not None else obj_toks
         obj_toks, alternatives = _alternative_dest(obj_toks, di, toks)
         objects = _objects(obj_toks, ctx, verb)
+        _not_it_too(objects, obj_toks, toks, ctx)
         if objects.alternatives and ctx.any_will_do:
             objects = objects.with_(choice=True)  # 'the apple or the pear, whichever'
         relation = "in" if inside is not None and inside.text.startswith("in") else "on"
@@ -286,6 +287,15 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
     if _by_colour(toks) and isinstance(place, Place) and place.dest:
         place = replace(place, dest=(place.dest[0].with_(match="same_color"),) + place.dest[1:])
     return place
+
+
+def _not_it_too(objects: Ref, obj_toks: list[Token], toks: list[Token], ctx: Context) -> None:
+    """'put the eraser in the box. then put it in there too': 'too' says another thing, 'it'
+    the one just moved; ask which."""
+    placed = isinstance(ctx.last, Place) and ctx.last.objects is objects
+    if placed and says_too(toks) and any(t.text == "it" for t in obj_toks):
+        said = objects.words.removeprefix("the ")
+        raise Unclear(f"Which object do you mean by 'it'? I have just moved the {said}", slot="it")
 
 
 _FIRST = frozenset({"first", "firstly", "first of all", "to start", "to begin with", "start with"})

@@ -25,7 +25,9 @@ from pfea_cli.messages import ObjectView, Observation, SkillResult
 from pfea_cli.perception.detect import Detector
 from pfea_cli.perception.grounding import GroundingError, ground
 from pfea_cli.robots.arm import Arm, ArmError, Pose
+from pfea_cli.skills import grasps
 from pfea_cli.skills.beside import RELEASE_GAP_M, BesideSkills
+from pfea_cli.skills.grasps import grasp_yaw
 from pfea_cli.skills.packing import lengthwise, roomiest
 from pfea_cli.skills.placement import (
     came_to_rest,
@@ -42,11 +44,6 @@ class _Held:
     view: ObjectView
     grasp_height_m: float
     """TCP height above the object's bottom at the grasp."""
-
-
-def grasp_yaw(view: ObjectView) -> float:
-    """Close the fingers across the footprint's narrow axis."""
-    return view.yaw + math.pi / 2
 
 
 class Skills(BesideSkills):
@@ -104,26 +101,40 @@ class Skills(BesideSkills):
             return self._fail(
                 "pick", args, f"the {view.label} is a container; I only move the things in it"
             )
+        for k in range(grasps.GRASP_TRIES):
+            tries = grasps.candidates(view, obs)
+            if k >= len(tries):
+                break
+            try:
+                held = self._grasp(view, *tries[k])
+            except ArmError as exc:
+                self._safe_home()
+                return self._fail("pick", args, f"could not reach the {view.label}: {exc}")
+            if held is not None:
+                self.held = held
+                return self._record(SkillResult("pick", args, True, f"picked up the {view.label}"))
+            self.arm.open_gripper()
+            self._safe_home()  # out of the camera's way, then look again: the try may have
+            obs = self.pick_obs = self._look()  # nudged it
+            try:
+                view = ground(obj, obs)
+            except GroundingError as exc:
+                return self._fail("pick", args, str(exc))
+        return self._fail("pick", args, f"the grasp on the {view.label} slipped")
+
+    def _grasp(self, view: ObjectView, x: float, y: float, yaw: float) -> _Held | None:
+        """Down to the object, close, back up: what is held, or None when nothing is."""
         bottom, top = view.aabb_min[2], view.aabb_max[2]
         height = max(top - bottom, 0.01)
         grasp_z = max(bottom + height / 2, top - 0.03, 0.012)
-        yaw = grasp_yaw(view)
-        x, y = view.position[0], view.position[1]
-        try:
-            self.arm.open_gripper()
-            self.arm.move_to(Pose(x, y, top + self.approach_m, yaw))
-            self.arm.move_to(Pose(x, y, grasp_z, yaw), speed=0.25)
-            grasped = self.arm.close_gripper()
-            self.arm.move_to(Pose(x, y, top + self.approach_m, yaw), speed=0.25)
-        except ArmError as exc:
-            self._safe_home()
-            return self._fail("pick", args, f"could not reach the {view.label}: {exc}")
+        self.arm.open_gripper()
+        self.arm.move_to(Pose(x, y, top + self.approach_m, yaw))
+        self.arm.move_to(Pose(x, y, grasp_z, yaw), speed=0.25)
+        grasped = self.arm.close_gripper()
+        self.arm.move_to(Pose(x, y, top + self.approach_m, yaw), speed=0.25)
         if not grasped or not self.arm.holding():
-            self.arm.open_gripper()
-            self._safe_home()
-            return self._fail("pick", args, f"the grasp on the {view.label} slipped")
-        self.held = _Held(view, grasp_z - bottom)
-        return self._record(SkillResult("pick", args, True, f"picked up the {view.label}"))
+            return None
+        return _Held(view, grasp_z - bottom)
 
     def place(self, target: str) -> SkillResult:
         return self._place(target, stack=False, skill="place")

@@ -96,3 +96,8 @@ def test_one_item_of_a_mass_noun_is_one_and_asked(text, obs) -> None:
 def test_the_mass_noun_alone_is_still_all_of_it() -> None:
     got = moves("put the food in the box", scene("chips", "chocolate_bar", "cookie", "box"))
     assert len(got) == 3
+
+
+def test_it_too_after_moving_it_is_asked() -> None:
+    plan = RulesBrain().plan("put the hammer in the box. then put it in there too", TOOLS)
+    assert not plan.steps and plan.asks
