@@ -96,6 +96,13 @@ def _said_as_wishes(s: str) -> str:
     s = re.sub(r"\b(\w+) or (more|fewer|less) (sides|corners|edges)\b",
                lambda m: f"at {'least' if m.group(2) == 'more' else 'most'} {m.group(1)} "
                f"{m.group(3)}", s)  # fmt: skip
+    # 'mix them up so every block sits in a bowl that's not its colour': put every block in ...
+    s = re.sub(r"\b(?:mix|shuffle|swap) (?:them|the \w+|those|these)(?: up| around| round)? so "
+               r"(?:that )?(every|each|all the|the) (\w+) (?:sits?|goes|go|is|are|ends? up|"
+               r"lands?) in\b", r"put \1 \2 in", s)  # fmt: skip
+    # 'the letter with the curvy bit': with a curve
+    s = re.sub(r"\b(curvy|curved|round|rounded|straight|pointy) (?:bit|part|line|side|edge)s?\b",
+               r"\1", s)  # fmt: skip
     # 'the lemon can go on the plate': goes
     s = re.sub(r"\b(?:can|could|should|will|must|shall|may|might|has to|have to|needs to|need to)"
                r" (?:go|be put|be placed|be moved|end up|sit)\b", "go", s)  # fmt: skip

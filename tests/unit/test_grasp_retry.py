@@ -42,8 +42,8 @@ class _Arm:
         self.grasps.append(self.pose)
         box = geometry.footprint(BOX)
         reach = grasps.FINGER_REACH_M
-        fingers = [(self.pose.x + s * reach * math.cos(self.pose.yaw),
-                    self.pose.y + s * reach * math.sin(self.pose.yaw)) for s in (1, -1)]  # fmt: skip
+        c, n = math.cos(self.pose.yaw), math.sin(self.pose.yaw)
+        fingers = [(self.pose.x + s * reach * c, self.pose.y + s * reach * n) for s in (1, -1)]
         self.held = not (self.blocked and any(geometry.inside(f, box) for f in fingers))
         return self.held
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.unit.test_rules_understanding import FRUIT, LETTERS, PLATES, TOOLS, moves
+from tests.unit.test_rules_understanding import BLOCKS, FRUIT, LETTERS, PLATES, TOOLS, moves
 
 
 @pytest.mark.parametrize(
@@ -42,3 +42,13 @@ def test_a_tower_told_layer_by_layer() -> None:
         ("letter H block", "letter F block"),
         ("letter P block", "letter H block"),
     ]
+
+
+def test_the_curvy_bit_is_a_curve() -> None:
+    got = moves("take the letter with the curvy bit and stick it on the f", LETTERS)
+    assert got == [("letter P block", "letter F block")]
+
+
+def test_mixing_them_up_so_each_sits_in_another_colour() -> None:
+    got = moves("mix them up so every block sits in a bowl thats not its colour", BLOCKS)
+    assert len(got) == 3 and all(o.split()[0] != b.split()[0] for o, b in got)
