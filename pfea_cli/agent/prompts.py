@@ -42,7 +42,7 @@ _CONTAINER_RIM_M = 0.03
 """An object's bottom may sit up to this far above a container's top and still be in/on it."""
 
 
-_NOT_SHOWN = {"container", "pixels", "origin", "footprint", "shape", "supports"}
+_NOT_SHOWN = {"container", "pixels", "origin", "footprint", "outline", "shape", "supports"}
 """Attributes left out of the scene text: shown another way, or bookkeeping a model cannot use."""
 
 

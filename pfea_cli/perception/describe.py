@@ -160,6 +160,8 @@ def describe_segment(seg: Segment, rgb: np.ndarray, plane: Plane) -> Description
     footprint = _shrink(hull_all, rect_c, WALL_M)
     if attrs["container"]:
         attrs["footprint"] = footprint
+    else:  # its outline, for laying it in a box (skills/packing.py)
+        attrs["outline"] = [(float(x), float(y)) for x, y in hull_all]
     attrs["name_base"] = name_base
     attrs["seen_color"] = color
     attrs["size_m"] = round(long_m, 3)

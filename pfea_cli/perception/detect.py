@@ -89,6 +89,8 @@ class SimMaskDetector:
             attrs = entry.attributes()
             if entry.container:
                 attrs["footprint"] = geo["footprint"]
+            else:  # what its outline is, for laying it in a box (skills/packing.py)
+                attrs["outline"] = geo["footprint"]
             views.append(
                 ObjectView(
                     name=entry.name,

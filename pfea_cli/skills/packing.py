@@ -43,6 +43,13 @@ def _held_axes(held: ObjectView) -> tuple[float, float]:
     gave one, else its known size and the axis-aligned box it fills when turned by its yaw."""
     if held.attributes.get("footprint"):
         return _axes(held, held.yaw)
+    outline = held.attributes.get("outline")
+    if outline:  # the perceived outline, from the grasp point: a hammer's head is to one side
+        u = (math.cos(held.yaw), math.sin(held.yaw))
+        x0, y0 = held.position[0], held.position[1]
+        along = [abs((px - x0) * u[0] + (py - y0) * u[1]) for px, py in outline]
+        across = [abs(-(px - x0) * u[1] + (py - y0) * u[0]) for px, py in outline]
+        return max(along), max(max(across), MIN_WIDTH_M / 2)
     dx = held.aabb_max[0] - held.aabb_min[0]
     dy = held.aabb_max[1] - held.aabb_min[1]
     length = float(held.attributes.get("size_m") or max(dx, dy))

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from pfea_cli.messages import ObjectView, Observation
 from pfea_cli.skills.packing import lengthwise
 
@@ -46,3 +48,27 @@ def test_round_containers_and_short_things_keep_the_usual_spot() -> None:
     cube = ObjectView("cube", "cube", "block", "red", (0.3, 0.3, 0.02), (0.28, 0.28, 0.0),
                       (0.32, 0.32, 0.04), attributes={"size_m": 0.04})  # fmt: skip
     assert lengthwise(box, cube, 1.0, Observation((box,)), 0.015) is None
+
+
+@pytest.mark.parametrize("taken_y", [-0.08, 0.08])
+def test_a_head_to_one_side_is_kept_off_the_wall_too(taken_y) -> None:
+    """A hammer's outline as the camera sees it: the grasp point on the handle, the head and
+    claw 6 cm to one side of it. Its estimated 2.5 cm half-width let the head hang over the wall."""
+    box = _box(0.0)
+    handle = [(-0.013, -0.075), (0.013, -0.075), (0.013, 0.075), (-0.013, 0.075)]
+    head = [(-0.0375, 0.07), (0.06, 0.07), (0.06, 0.1), (-0.0375, 0.1)]
+    local = handle + head  # the hammer lies along y: yaw pi/2 is its long axis
+    outline = [(0.3 + x, 0.3 + y) for x, y in local]
+    hammer = ObjectView("claw_hammer", "claw hammer", "tool", "red", (0.3, 0.3, 0.015),
+                        (0.26, 0.225, 0.0), (0.36, 0.4, 0.03), yaw=math.pi / 2,
+                        attributes={"size_m": 0.19, "outline": outline})  # fmt: skip
+    tool_yaw = math.pi  # closes across the handle
+    block = ObjectView("square_block", "square block", "block", "red", (0.5, taken_y, 0.02),
+                       (0.48, taken_y - 0.02, 0.0), (0.52, taken_y + 0.02, 0.04))  # fmt: skip
+    x, y, yaw = lengthwise(box, hammer, tool_yaw, Observation((box, block)), 0.015)
+    turn = yaw - tool_yaw
+    c, s = math.cos(turn), math.sin(turn)
+    for px, py in outline:  # where each outline point lands once set down at (x, y)
+        dx, dy = px - 0.3, py - 0.3
+        wx, wy = x + c * dx - s * dy, y + s * dx + c * dy
+        assert abs(wx - 0.5) <= 0.14 - 0.015 + 1e-6 and abs(wy) <= 0.11 - 0.015 + 1e-6
