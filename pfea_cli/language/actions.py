@@ -289,13 +289,25 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
     return place
 
 
+_BESIDE = frozenset({"near", "left_of", "right_of", "in_front_of", "behind"})
+
+
 def _not_it_too(objects: Ref, obj_toks: list[Token], toks: list[Token], ctx: Context) -> None:
     """'put the eraser in the box. then put it in there too': 'too' says another thing, 'it'
     the one just moved; ask which."""
-    placed = isinstance(ctx.last, Place) and ctx.last.objects is objects
-    if placed and says_too(toks) and any(t.text == "it" for t in obj_toks):
-        said = objects.words.removeprefix("the ")
+    last = ctx.last
+    placed = isinstance(last, Place) and last.objects is objects
+    if not placed or not any(t.text == "it" for t in obj_toks):
+        return
+    said = objects.words.removeprefix("the ")
+    if says_too(toks):
         raise Unclear(f"Which object do you mean by 'it'? I have just moved the {said}", slot="it")
+    beside = last.relation in _BESIDE and len(last.dest) == 1 and not objects.plural  # type: ignore[union-attr]
+    if beside and last.dest[0].names:  # type: ignore[union-attr]
+        # 'put the eraser next to the marker and put it in the box': moving the eraser again
+        # would undo the first move, so 'it' may be the marker
+        other = last.dest[0].words.removeprefix("the ")  # type: ignore[union-attr]
+        raise Unclear(f"Which do you mean by 'it': the {said} or the {other}?", slot="it")
 
 
 _FIRST = frozenset({"first", "firstly", "first of all", "to start", "to begin with", "start with"})

@@ -101,3 +101,21 @@ def test_the_mass_noun_alone_is_still_all_of_it() -> None:
 def test_it_too_after_moving_it_is_asked() -> None:
     plan = RulesBrain().plan("put the hammer in the box. then put it in there too", TOOLS)
     assert not plan.steps and plan.asks
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "put the wrench next to the pliers and then put it in the box",
+        "move the hammer to the left of the wrench, then move it into the box",
+    ],
+)
+def test_it_after_setting_a_thing_beside_another_is_asked(text) -> None:
+    """Moving the first thing again would undo the first move: 'it' may be the other one."""
+    plan = RulesBrain().plan(text, TOOLS)
+    assert not plan.steps and plan.asks and "or the" in plan.message
+
+
+def test_it_after_putting_a_thing_in_a_box_is_that_thing() -> None:
+    got = moves("put the wrench in the box and then put it next to the pliers", TOOLS)
+    assert got[-1][0] == "wrench"
