@@ -103,6 +103,15 @@ def _said_as_wishes(s: str) -> str:
     # 'the letter with the curvy bit': with a curve
     s = re.sub(r"\b(curvy|curved|round|rounded|straight|pointy) (?:bit|part|line|side|edge)s?\b",
                r"\1", s)  # fmt: skip
+    # 'the one left', 'the ones that are left', 'what's left': what remains, not the left side
+    s = re.sub(
+        r"\bthe (one|ones|thing|things)(?: that is| that's| that are| which is| which are)?"
+        r" left\b(?! (?:of|side|hand|end|corner|edge))",
+        lambda m: "the other one" if m.group(1) in ("one", "thing") else "the others",
+        s,
+    )
+    s = re.sub(r"\b(?:what's|whats|what is|whatever is|whatever's) (?:left|remaining)\b(?! of)",
+               "the rest", s)  # fmt: skip
     # 'the lemon can go on the plate': goes
     s = re.sub(r"\b(?:can|could|should|will|must|shall|may|might|has to|have to|needs to|need to)"
                r" (?:go|be put|be placed|be moved|end up|sit)\b", "go", s)  # fmt: skip

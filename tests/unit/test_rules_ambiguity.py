@@ -119,3 +119,11 @@ def test_it_after_setting_a_thing_beside_another_is_asked(text) -> None:
 def test_it_after_putting_a_thing_in_a_box_is_that_thing() -> None:
     got = moves("put the wrench in the box and then put it next to the pliers", TOOLS)
     assert got[-1][0] == "wrench"
+
+
+def test_the_one_left_is_what_remains_not_the_left_side() -> None:
+    plan = RulesBrain().plan("put the one left in the box", TOOLS)
+    assert not plan.steps and plan.asks  # nothing said before: which one is left?
+    got = moves("put the hammer and the wrench and the pliers in the box and the one left next "
+                "to it", TOOLS)  # fmt: skip
+    assert got[-1][0] == "screwdriver"
