@@ -25,7 +25,8 @@ SPELLING = {
     "dont": "don't", "doesnt": "doesn't", "isnt": "isn't", "arent": "aren't",
     "didnt": "did not", "cant": "can not", "wont": "will not", "shouldnt": "should not",
     "mustnt": "must not", "wouldnt": "would not", "couldnt": "could not",
-    "thatd": "that'd", "itd": "it'd", "id": "i'd", "youd": "you'd",
+    "thatd": "that'd", "itd": "it'd", "id": "i'd", "youd": "you'd", "plase": "please",
+    "plese": "please", "pleas": "please", "pleae": "please", "pleease": "please",
 }  # fmt: skip
 DIGITS = {"1": "one", "2": "two", "3": "three", "4": "four", "5": "five", "6": "six",
           "7": "seven", "8": "eight"}  # fmt: skip
@@ -39,7 +40,7 @@ def normalise(text: str) -> list[str]:
     s = s.replace("-", " ").replace("/", " ").replace("&", " and ")
     s = re.sub(r"(\d)(st|nd|rd|th)\b", r"\1", s)
     s = re.sub(r"\b(left|right)[ -]hand\b", r"\1", s)  # 'the left-hand side', 'right hand'
-    s = re.sub(r"\b(on|to|at) the (left|right) side\b", r"\1 the \2", s)  # 'on the left side'
+    s = _sides_said(s)
     # 'to its left', 'on their right': to the left of it / them
     s = re.sub(
         r"\b(?:to|on|at) (its|their) (left|right)\b",
@@ -87,6 +88,23 @@ def normalise(text: str) -> list[str]:
         w = PUNCT.get(w, w)
         words += w.split()
     return _elided_counts(words)
+
+
+def _sides_said(s: str) -> str:
+    """'on the left side', 'to the cup's left', '... while leaving X where it is'."""
+    s = re.sub(r"\b(on|to|at) the (left|right) side\b", r"\1 the \2", s)  # 'on the left side'
+    # 'to the cup's left', 'on the plates right side': to the left of the cup
+    s = re.sub(r"\b(?:on|to|at) the (\w+?)(?:'s|s') (left|right)(?: side)?\b",
+               r"to the \2 of the \1", s)  # fmt: skip
+    s = re.sub(r"\b(?:on|to|at) the (cup|plate|box|bowl|tray|stapler|marker|mug)s (left|right)"
+               r"(?: side)?\b", r"to the \2 of the \1", s)  # fmt: skip
+    # '... while leaving everything else where it is': and leave
+    s = re.sub(
+        r",? (?:while|whilst) (leaving|keeping)\b",
+        lambda m: f", and {m.group(1)[:-3] if m.group(1) != 'leaving' else 'leave'}",
+        s,
+    )
+    return s
 
 
 def _said_as_wishes(s: str) -> str:
@@ -152,7 +170,8 @@ def _towers(s: str) -> str:
 
 
 _HEARD_VERB = {"sack": "stack", "tack": "stack", "stap": "stack", "stuck": "stack",
-               "up": "put", "pot": "put", "but": "put"}  # fmt: skip
+               "up": "put", "pot": "put", "but": "put", "pu": "put", "pur": "put",
+               "puth": "put"}  # fmt: skip
 """What a recogniser makes of a command's first word ('Sack the letter blocks', 'Up the
 apple on the plate'): read as the verb when an object follows."""
 

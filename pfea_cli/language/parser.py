@@ -166,8 +166,14 @@ def _finish(out: list[Action], ctx: Context) -> list[Action]:
     return [a for a in out if not (isinstance(a, Keep) and not a.objects.describes_anything)]
 
 
+_WITH_IT = frozenset({"with", "along with", "together with", "and", "plus", "beside", "by"})
+
+
 def _check_leftovers(toks: list[Token]) -> None:
-    it = next((t for t in toks if t.text in ("it", "them") and not t.used), None)
+    # '... in the box with it': a thing said as a pronoun that no clause took (not the 'it' of
+    # 'i'd appreciate it if ...')
+    it = next((t for k, t in enumerate(toks) if t.text in ("it", "them") and not t.used
+               and k and toks[k - 1].text in _WITH_IT), None)  # fmt: skip
     if it is not None:
         raise Unclear(f"Which object do you mean by '{it.text}'?", (it.text,), slot=it.text)
     left = [t for t in toks if not t.used and not t.function and t.kind not in ("NEG",)]

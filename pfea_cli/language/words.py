@@ -40,7 +40,9 @@ FILLERS = (
     "thank you so much", "thanks a bunch", "much appreciated", "maybe", "perhaps", "at all",
     "that'd be great", "that would be great", "that'd be lovely", "that would be lovely",
     "that'd be nice", "that would be nice", "if you can also", "great", "awesome", "lovely",
-    "good job", "nice one", "could you maybe", "can you maybe", "i guess", "i think",
+    "good job", "nice one", "really", "i'd really appreciate it if you could",
+    "i would really appreciate it if you could", "i'd really like you to", "could you maybe",
+    "can you maybe", "i guess", "i think",
 )  # fmt: skip
 """Words that carry no content in a command. 'then', 'first', 'too', 'it', 'there' are also
 read by the parser where they matter (sequence, 'X too', pronouns); left over, they are filler."""

@@ -52,3 +52,18 @@ def test_the_curvy_bit_is_a_curve() -> None:
 def test_mixing_them_up_so_each_sits_in_another_colour() -> None:
     got = moves("mix them up so every block sits in a bowl thats not its colour", BLOCKS)
     assert len(got) == 3 and all(o.split()[0] != b.split()[0] for o, b in got)
+
+
+@pytest.mark.parametrize(
+    "text, expected",
+    [
+        ("put the apple to the cups left", [("apple", "cup", "left")]),
+        ("put the apple on the cup's left", [("apple", "cup", "left")]),
+        ("plase put the apple on the plate", [("apple", "plate")]),
+        ("pu the pear on the plate", [("pear", "plate")]),
+        ("i'd really appreciate it if you could put the pear on the plate while leaving "
+         "everything else exactly where it is", [("pear", "plate")]),
+    ],
+)  # fmt: skip
+def test_sides_typos_and_manners(text, expected) -> None:
+    assert moves(text, FRUIT) == expected
