@@ -4,10 +4,10 @@ can talk over pfea (barge-in) and pfea does not hear itself.
 The speaker records every block it hands to the device with the time (time.monotonic()) that
 block reaches the DAC (PortAudio's outputBufferDacTime, accurate to a few ms on PulseAudio); the
 microphone knows when each of its blocks was captured (inputBufferAdcTime). The reference for a
-microphone chunk is what was playing at the same moments and `lead_s` after them, so that each
-echo comes after its reference, inside the adaptive filter; the filter (`pyaec`, a port of
-speexdsp's multi-delay block frequency-domain canceller with its residual-echo suppressor, in its
-wheel) learns the room's echo path. Chunks captured while nothing played pass through untouched.
+microphone chunk is what was playing at the same moments, taken `lead_s` early so the echo falls
+inside the adaptive filter; the filter (`pyaec`, a port of speexdsp's multi-delay block
+frequency-domain canceller with its residual-echo suppressor, in its wheel) learns the room's
+echo path. Chunks captured while nothing played pass through untouched.
 """
 
 from __future__ import annotations
@@ -105,11 +105,7 @@ class EchoCanceller:
         """`chunk` with the echo of what played taken out (`captured_at`: time.monotonic() of
         its first sample)."""
         n = len(chunk.samples)
-        # the reference runs `lead_s` ahead of the microphone: the filter models the echo as
-        # the reference delayed, so what played must reach it before its echo does (taken
-        # behind, as it was, the echo came first and the canceller took pfea's voice down by
-        # only 1-10 dB)
-        ref = self.reference.window(captured_at + self.lead_s, n)
+        ref = self.reference.window(captured_at - self.lead_s, n)
         self.residual_dbfs = None
         if ref is None or n % self.frame:
             return chunk

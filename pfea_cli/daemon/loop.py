@@ -317,9 +317,9 @@ class Daemon:
         turns.hear(self, utt, fired_at)
 
     def run(self, exit_at_end: bool = True) -> Status:
-        """Listen until shutdown() (or, exit_at_end, until the source and every reply end)."""
+        """Listen until shutdown() (or, with `exit_at_end`, until the source runs out and every
+        command and reply is done)."""
         self._publish(force=True)
-        turns.open_output(self)
         hold = not self.cfg.audio.barge_in or self.sequential
         checked = time.monotonic()
         try:

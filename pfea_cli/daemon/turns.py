@@ -3,7 +3,6 @@ the gate -> pfea's own voice taken out -> a command, a stop or an answer."""
 
 from __future__ import annotations
 
-import contextlib
 import logging
 import threading
 import time
@@ -12,7 +11,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from pfea_cli.audio.capture import AudioError
 from pfea_cli.audio.echo import open_canceller
 from pfea_cli.audio.endpoint import Event
 from pfea_cli.daemon.hearing import Guess
@@ -46,18 +44,7 @@ def warm_up(d: Daemon) -> None:
 
     quiet = np.zeros(d.cfg.audio.rate // 2, np.float32)
     d._transcribe(Utterance(quiet, d.cfg.audio.rate, 0.0, 0.5))
-    open_output(d)
     log.info("warmed up in %.2f s", time.perf_counter() - t0)
-
-
-def open_output(d: Daemon) -> None:
-    """With echo cancellation, open the output stream at start: its clock settles over its
-    first seconds (PortAudio's first callbacks fill the device queue at once), and opened at
-    the first sentence the canceller's reference was out of time just when pfea first spoke."""
-    warm = getattr(d.sink, "warm", None)
-    if d.echo is not None and callable(warm):
-        with contextlib.suppress(AudioError):  # no speaker yet: the first sentence says so
-            warm()
 
 
 def hear(d: Daemon, utt: Utterance, fired_at: float | None = None) -> None:
