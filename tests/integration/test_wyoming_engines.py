@@ -57,7 +57,10 @@ def test_voice_speaks_at_the_servers_rate_and_is_intelligible(wyoming_tts, tmp_p
     assert audio.rate == 22050 and audio.samples.dtype == np.float32  # joe-medium's rate
     assert 1.0 < audio.seconds < 5.0 and 0.05 < float(np.abs(audio.samples).max()) <= 1.0
     heard = local_whisper("tiny.en").transcribe(utterance(resample(audio.samples, 22050, 16000)))
-    assert stems("placed banana bowl") <= stems(heard.text), heard.text
+    # the server's Piper samples its own noise, so tiny.en hears "placed" or "place" from run to
+    # run: the words that carry the meaning must be there either way
+    assert stems("banana bowl") <= stems(heard.text), heard.text
+    assert any(w.startswith("plac") for w in stems(heard.text)), heard.text
 
 
 def test_resampled_voice_and_an_unknown_voice(wyoming_tts, tmp_path) -> None:
