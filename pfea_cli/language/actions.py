@@ -296,17 +296,18 @@ def _not_it_too(objects: Ref, obj_toks: list[Token], toks: list[Token], ctx: Con
     """'put the eraser in the box. then put it in there too': 'too' says another thing, 'it'
     the one just moved; ask which."""
     last = ctx.last
-    placed = isinstance(last, Place) and last.objects is objects
-    if not placed or not any(t.text == "it" for t in obj_toks):
+    if not isinstance(last, Place) or last.objects is not objects:
+        return
+    if not any(t.text == "it" for t in obj_toks):
         return
     said = objects.words.removeprefix("the ")
     if says_too(toks):
         raise Unclear(f"Which object do you mean by 'it'? I have just moved the {said}", slot="it")
-    beside = last.relation in _BESIDE and len(last.dest) == 1 and not objects.plural  # type: ignore[union-attr]
-    if beside and last.dest[0].names:  # type: ignore[union-attr]
+    beside = last.relation in _BESIDE and len(last.dest) == 1 and not objects.plural
+    if beside and last.dest[0].names:
         # 'put the eraser next to the marker and put it in the box': moving the eraser again
         # would undo the first move, so 'it' may be the marker
-        other = last.dest[0].words.removeprefix("the ")  # type: ignore[union-attr]
+        other = last.dest[0].words.removeprefix("the ")
         raise Unclear(f"Which do you mean by 'it': the {said} or the {other}?", slot="it")
 
 

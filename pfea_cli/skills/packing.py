@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from pfea_cli.knowledge.geometry import footprint, half_extent, inside
+from pfea_cli.knowledge.geometry import footprint, inside
 from pfea_cli.messages import ObjectView, Observation
 
 LONG_RATIO = 1.3
@@ -16,12 +16,18 @@ MIN_WIDTH_M = 0.05
 """Width assumed at least, where it is only estimated (a wrench's jaws, a hammer's head)."""
 
 
-def _axes(view: ObjectView, angle: float) -> tuple[float, float]:
-    """Half-extents of the view's footprint along `angle` and across it (the farther side)."""
+def _axes(
+    view: ObjectView, angle: float, outline: list[tuple[float, float]] | None = None
+) -> tuple[float, float]:
+    """Half-extents of the view's footprint (or `outline`) from its centre along `angle` and
+    across it (the farther side)."""
+    pts = outline or footprint(view)
+    x0, y0 = view.position[0], view.position[1]
     u = (math.cos(angle), math.sin(angle))
     v = (-u[1], u[0])
-    return (max(half_extent(view, u), half_extent(view, (-u[0], -u[1]))),
-            max(half_extent(view, v), half_extent(view, (-v[0], -v[1]))))  # fmt: skip
+    along = [abs((px - x0) * u[0] + (py - y0) * u[1]) for px, py in pts]
+    across = [abs((px - x0) * v[0] + (py - y0) * v[1]) for px, py in pts]
+    return max(along), max(across)
 
 
 def _rect(container: ObjectView) -> tuple[float, float, float] | None:
@@ -45,11 +51,8 @@ def _held_axes(held: ObjectView) -> tuple[float, float]:
         return _axes(held, held.yaw)
     outline = held.attributes.get("outline")
     if outline:  # the perceived outline, from the grasp point: a hammer's head is to one side
-        u = (math.cos(held.yaw), math.sin(held.yaw))
-        x0, y0 = held.position[0], held.position[1]
-        along = [abs((px - x0) * u[0] + (py - y0) * u[1]) for px, py in outline]
-        across = [abs(-(px - x0) * u[1] + (py - y0) * u[0]) for px, py in outline]
-        return max(along), max(max(across), MIN_WIDTH_M / 2)
+        length, width = _axes(held, held.yaw, outline)
+        return length, max(width, MIN_WIDTH_M / 2)
     dx = held.aabb_max[0] - held.aabb_min[0]
     dy = held.aabb_max[1] - held.aabb_min[1]
     length = float(held.attributes.get("size_m") or max(dx, dy))
