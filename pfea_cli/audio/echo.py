@@ -4,10 +4,10 @@ can talk over pfea (barge-in) and pfea does not hear itself.
 The speaker records every block it hands to the device with the time (time.monotonic()) that
 block reaches the DAC (PortAudio's outputBufferDacTime, accurate to a few ms on PulseAudio); the
 microphone knows when each of its blocks was captured (inputBufferAdcTime). The reference for a
-microphone chunk is what was playing at the same moments, taken `lead_s` early so the echo falls
-inside the adaptive filter; the filter (`pyaec`, a port of speexdsp's multi-delay block
-frequency-domain canceller with its residual-echo suppressor, in its wheel) learns the room's
-echo path. Chunks captured while nothing played pass through untouched.
+microphone chunk is what was playing at the same moments and `lead_s` after them, so that each
+echo comes after its reference, inside the adaptive filter; the filter (`pyaec`, a port of
+speexdsp's multi-delay block frequency-domain canceller with its residual-echo suppressor, in its
+wheel) learns the room's echo path. Chunks captured while nothing played pass through untouched.
 """
 
 from __future__ import annotations
@@ -38,10 +38,17 @@ class SteadyClock:
         self._offsets: deque[float] = deque(maxlen=keep)
         self._offset = 0.0
 
+    hold_s = 0.004
+
     def tick(self, frame: int, at: float) -> None:
         """Frame number `frame` of the stream was at the device at time `at`."""
         self._offsets.append(at - frame / self.rate)
-        self._offset = float(np.median(self._offsets))
+        median = float(np.median(self._offsets))
+        # the callbacks' times jitter by a few ms, and a median over them steps by that much
+        # now and then: each step moves the whole stream, and the echo canceller must learn
+        # the echo path again. The offset holds until it is clearly off.
+        if len(self._offsets) < 8 or abs(median - self._offset) > self.hold_s:
+            self._offset = median
 
     def at(self, frame: float) -> float:
         return self._offset + frame / self.rate
@@ -105,7 +112,11 @@ class EchoCanceller:
         """`chunk` with the echo of what played taken out (`captured_at`: time.monotonic() of
         its first sample)."""
         n = len(chunk.samples)
-        ref = self.reference.window(captured_at - self.lead_s, n)
+        # the reference runs `lead_s` ahead of the microphone: the filter models the echo as
+        # the reference delayed, so what played must reach it before its echo does (taken
+        # behind, as it was, the echo came first and the canceller took pfea's voice down by
+        # only 1-10 dB)
+        ref = self.reference.window(captured_at + self.lead_s, n)
         self.residual_dbfs = None
         if ref is None or n % self.frame:
             return chunk

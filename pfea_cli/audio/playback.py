@@ -179,6 +179,11 @@ class SpeakerSink:
         self.on_state("lost", "the output device stalled")
         raise AudioError("the output device stalled; the sentence was dropped (reopening it)")
 
+    def warm(self) -> None:
+        """Open the output stream now (it plays silence until there is speech)."""
+        if self._stream is None:
+            self._reopen()
+
     def play(self, audio: AudioChunk) -> None:
         if self._stream is None:
             self._reopen()

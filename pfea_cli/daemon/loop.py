@@ -100,7 +100,7 @@ class Daemon:
         self.dialog = self._dialog()
         turns.watch_devices(self)
         self.echo = turns.echo_canceller(self)
-        self.recent_audio: deque[AudioChunk] = deque()
+        self.recent_audio: deque[tuple[AudioChunk, bool]] = deque()
         self.spotted_at = -1e9
         self.control = ControlServer(socket_path, self.dispatch) if socket_path else None
 
@@ -317,9 +317,9 @@ class Daemon:
         turns.hear(self, utt, fired_at)
 
     def run(self, exit_at_end: bool = True) -> Status:
-        """Listen until shutdown() (or, with `exit_at_end`, until the source runs out and every
-        command and reply is done)."""
+        """Listen until shutdown() (or, exit_at_end, until the source and every reply end)."""
         self._publish(force=True)
+        turns.open_output(self)
         hold = not self.cfg.audio.barge_in or self.sequential
         checked = time.monotonic()
         try:

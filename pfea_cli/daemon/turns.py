@@ -3,6 +3,7 @@ the gate -> pfea's own voice taken out -> a command, a stop or an answer."""
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 import time
@@ -11,8 +12,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pfea_cli.audio.capture import AudioError
 from pfea_cli.audio.echo import open_canceller
-from pfea_cli.audio.endpoint import Event
+from pfea_cli.audio.endpoint import Event, level_dbfs
 from pfea_cli.daemon.hearing import Guess
 from pfea_cli.language.dialog import (
     FILLER,
@@ -44,7 +46,18 @@ def warm_up(d: Daemon) -> None:
 
     quiet = np.zeros(d.cfg.audio.rate // 2, np.float32)
     d._transcribe(Utterance(quiet, d.cfg.audio.rate, 0.0, 0.5))
+    open_output(d)
     log.info("warmed up in %.2f s", time.perf_counter() - t0)
+
+
+def open_output(d: Daemon) -> None:
+    """With echo cancellation, open the output stream at start: its clock settles over its
+    first seconds (PortAudio's first callbacks fill the device queue at once), and opened at
+    the first sentence the canceller's reference was out of time just when pfea first spoke."""
+    warm = getattr(d.sink, "warm", None)
+    if d.echo is not None and callable(warm):
+        with contextlib.suppress(AudioError):  # no speaker yet: the first sentence says so
+            warm()
 
 
 def hear(d: Daemon, utt: Utterance, fired_at: float | None = None) -> None:
@@ -319,7 +332,7 @@ def stop_heard(d: Daemon, text: str) -> bool:
 
 SPOT_WINDOW_S = 1.5
 """While pfea talks, this much of the latest audio is recognised for 'stop' ..."""
-SPOT_EVERY_S = 0.4
+SPOT_EVERY_S = 0.2
 """... this often (one recognition at a time)."""
 
 
@@ -329,15 +342,35 @@ def spot_stop(d: Daemon, chunk: AudioChunk) -> None:
     if d.echo is None:  # no speaker that reports what it plays: nothing to talk over
         return
     recent = d.recent_audio
-    recent.append(chunk)
-    while sum(len(c.samples) for c in recent) > SPOT_WINDOW_S * chunk.rate:
+    recent.append((chunk, above_echo(d, chunk)))
+    while sum(len(c.samples) for c, _ in recent) > SPOT_WINDOW_S * chunk.rate:
         recent.popleft()
     if not d.speech.speaking or chunk.start_s - d.spotted_at < SPOT_EVERY_S:
         return
+    # only pfea's own residual echo in the window: a recogniser makes words of that distorted
+    # voice ('stop' among them), so there is nothing to recognise until someone is louder
+    if sum(loud for _, loud in recent) < SPOT_LOUD_CHUNKS:
+        return
     d.spotted_at = chunk.start_s
-    samples = np.concatenate([c.samples for c in recent])
-    utt = Utterance(samples, chunk.rate, recent[0].start_s, chunk.start_s + chunk.seconds)
+    # and only what is louder than it is recognised: pfea's own words left in the window
+    # ('step three') would be read with the user's 'stop' and hide it
+    samples = np.concatenate([c.samples if loud else 0.0 * c.samples for c, loud in recent])
+    utt = Utterance(samples, chunk.rate, recent[0][0].start_s, chunk.start_s + chunk.seconds)
     d.hearing.on_event(Event("spot", utt, d.endpointer.segment))
+
+
+SPOT_LOUD_CHUNKS = 3
+"""Chunks (32 ms each) above pfea's residual echo that a window needs to be recognised."""
+
+
+def above_echo(d: Daemon, chunk: AudioChunk) -> bool:
+    """Is `chunk` louder than what the canceller leaves of pfea's voice (by the endpointer's
+    echo margin)? With no estimate (nothing played, or the canceller still learning) every
+    chunk counts, and the text checks alone keep pfea's words from being a stop."""
+    residual = d.echo.residual_dbfs if d.echo is not None else None
+    if residual is None:
+        return True
+    return level_dbfs(chunk.samples) > residual + d.cfg.audio.echo_margin_db
 
 
 def snapshot(d: Daemon, path: Any) -> dict[str, Any]:
