@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 from pfea_cli.agent.measures import measure
 from pfea_cli.knowledge import geometry, readings
-from pfea_cli.knowledge.catalog import catalog
+from pfea_cli.knowledge.catalog import catalog, is_fixture
 from pfea_cli.language.frames import Ref
 from pfea_cli.language.lexicon import CATEGORY_NOUNS
 from pfea_cli.messages import ObjectView, Observation
@@ -60,8 +60,7 @@ class Scene:
 
 
 def _fixture(o: ObjectView) -> bool:
-    entry = catalog().get(o.name)
-    return bool(entry and entry.fixture) or o.category == "mat"
+    return is_fixture(o.name) or o.category == "mat"
 
 
 def article(label: str) -> str:
@@ -148,6 +147,9 @@ def _named(
         raise Refusal(f"I can't move the {anywhere[0].label}")
     name = sorted(group)[0]
     label = label_of(name)
+    if is_fixture(name):  # the desk mat: part of the table, to the camera
+        raise Refusal(f"the {label} is part of the table to me: I can put things in, on or next "
+                      f"to the objects on it, not on the {label} itself")  # fmt: skip
     raise Refusal(f"I don't see {article(label)} {label}{_unnamed(scene)}")
 
 

@@ -135,7 +135,8 @@ def _place(p: Place, scene: Scene, draft: Draft) -> None:
     if p.objects.quantity in ("some", "half") and not p.objects.rest and not spread:
         scene.rest_of = list(objs)  # 'some of the fruits here and the rest there'
         objs = sorted(objs, key=_size)[: max(1, len(objs) // 2)]
-    if p.relation == "between" and not spread:
+    one = len(objs) == 1 and len(p.dest) == 2 and p.per_dest is None  # 'the pliers': one thing
+    if p.relation == "between" and (not spread or one):
         return _between(p, objs, scene, draft)
     if p.relation in SIDE:
         return _beside(p, objs, scene, draft)

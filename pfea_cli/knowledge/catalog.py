@@ -245,3 +245,9 @@ def get(name: str) -> Entry:
     if name not in cat:
         raise CatalogError(f"unknown object '{name}'; known: {', '.join(sorted(cat))}")
     return cat[name]
+
+
+def is_fixture(name: str) -> bool:
+    """Is `name` part of the rig, not an object (the desk mat: the table, to the camera)?"""
+    entry = catalog().get(name)
+    return bool(entry and entry.fixture)

@@ -13,7 +13,7 @@ from pfea_cli.language.destinations import destination, pile_top, side_of_table
 from pfea_cli.language.frames import Action, Keep, LineUp, Pick, Place, Ref, Stack, Unclear
 from pfea_cli.language.orders import read_order
 from pfea_cli.language.phrases import parse_ref
-from pfea_cli.language.pronouns import antecedent, kept_back
+from pfea_cli.language.pronouns import kept_back, meant, one_of_fronted
 from pfea_cli.language.tokens import Token
 from pfea_cli.language.words import TABLE_WORDS
 
@@ -88,7 +88,7 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     keep = keeping.negated_keep(toks) or keeping.stays(toks)
     if keep is not None:
         if keep.objects.pronoun:  # 'everything except the blocks, don't touch them'
-            said = kept_back(ctx.objects)
+            said = kept_back(ctx.objects, toks)
             if said is None:
                 raise Unclear("Which objects do you mean by 'them'?", slot="them")
             keep = Keep(said, keep.text, keep.negated)
@@ -102,9 +102,9 @@ def parse_clause(toks: list[Token], ctx: Context) -> list[Action]:
     verb.used = True
     if verb.text in ("leave", "keep") and keeping.keeps(toks):
         kept = keeping.keep(toks, verb)
-        if kept.objects.pronoun and ctx.objects is not None and ctx.objects.exclude:
-            kept = Keep(kept_back(ctx.objects) or kept.objects, kept.text)  # '... but the blue
-        return _done(ctx, kept)  # one, leave that one alone': the exception
+        if kept.objects.pronoun and ctx.objects is not None:  # '... but the blue one, leave
+            kept = Keep(kept_back(ctx.objects, toks, True) or kept.objects, kept.text)  # that'
+        return _done(ctx, kept)
     if stacking.is_stack_verb(verb, toks) or any(t.text in _PILED for t in toks):
         return _done(ctx, stacking.parse_stack(toks, verb, ctx.objects))
     if stacking.is_line_verb(verb, toks):
@@ -237,8 +237,9 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
     start = toks.index(verb) + 1 if verb is not None else 0
     obj_toks = toks[start:di] if di is not None else toks[start:]
     before = [t for t in toks[: max(0, start - 1)] if not t.function]
-    if verb is not None and before and not [t for t in obj_toks if not t.function]:
-        obj_toks = toks[: start - 1]  # 'everything except the soap goes on the white plate'
+    fronted = verb is not None and before and not [t for t in obj_toks if not t.function]
+    if fronted:  # 'everything except the soap goes on the white plate'
+        obj_toks, it = toks[: start - 1], [t for t in obj_toks if t.text == "it"]
     while (  # 'share the fruit out between ...' (but 'the thing at the back' is a place)
         len(obj_toks) > 1 and obj_toks[-1].text in _PARTICLES and obj_toks[-2].kind != "DET"
     ):
@@ -263,6 +264,7 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
         obj_toks = obj_toks[:-1] if inside is not None else obj_toks
         obj_toks, alternatives = _alternative_dest(obj_toks, di, toks)
         objects = _objects(obj_toks, ctx, verb)
+        objects = one_of_fronted(objects, ctx) if fronted and it else objects
         _not_it_too(objects, obj_toks, toks, ctx)
         if objects.alternatives and ctx.any_will_do:
             objects = objects.with_(choice=True)  # 'the apple or the pear, whichever'
@@ -303,12 +305,13 @@ def _not_it_too(objects: Ref, obj_toks: list[Token], toks: list[Token], ctx: Con
     said = objects.words.removeprefix("the ")
     if says_too(toks):
         raise Unclear(f"Which object do you mean by 'it'? I have just moved the {said}", slot="it")
-    beside = last.relation in _BESIDE and len(last.dest) == 1 and not objects.plural
-    if beside and last.dest[0].names:
-        # 'put the eraser next to the marker and put it in the box': moving the eraser again
-        # would undo the first move, so 'it' may be the marker
-        other = last.dest[0].words.removeprefix("the ")
-        raise Unclear(f"Which do you mean by 'it': the {said} or the {other}?", slot="it")
+    beside = last.relation in _BESIDE or last.relation in ("on", "between")
+    one = not objects.plural or len(objects.names) == 1  # 'the pliers'
+    if beside and last.dest and all(d.names for d in last.dest) and one:
+        # 'put the eraser next to the marker (on the notebook) and put it in the box': moving
+        # the eraser again would undo the first move, so 'it' may be the marker
+        others = " or the ".join(d.words.removeprefix("the ") for d in last.dest)
+        raise Unclear(f"Which do you mean by 'it': the {said} or the {others}?", slot="it")
 
 
 _FIRST = frozenset({"first", "firstly", "first of all", "to start", "to begin with", "start with"})
@@ -358,8 +361,7 @@ def _objects(obj_toks: list[Token], ctx: Context, verb: Token | None) -> Ref:
             return ctx.objects
         what = "it" if verb is None else f"{verb.text}"
         raise Unclear(f"what should I {what}? Say which objects, e.g. 'the apple'")
-    if ref.pronoun:
-        ref = antecedent(ref, ctx)
+    ref = meant(ref, ctx)
     if ref.ordinal is not None and ref.generic and not ref.categories and ctx.objects:
         # 'two blocks on the plate and the third one in the box': the one left of those
         ref = ref.with_(categories=ctx.objects.categories, rest=True)

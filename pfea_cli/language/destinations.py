@@ -8,6 +8,7 @@ from pfea_cli.language import keeping, stacking
 from pfea_cli.language.context import Context, use
 from pfea_cli.language.frames import Action, Pick, Place, Ref, Unclear
 from pfea_cli.language.phrases import parse_ref
+from pfea_cli.language.pronouns import meant
 from pfea_cli.language.tokens import Token
 from pfea_cli.language.words import DOABLE_RELATIONS, TABLE_WORDS
 
@@ -66,6 +67,7 @@ def destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Ac
         objects = objects.with_(
             exclude=objects.exclude + tuple(x for r in moved for x in r.exclude)
         )
+        objects = meant(objects, ctx)  # 'put everything in the box except it'
         refs = tuple(r.with_(exclude=()) for r in refs)
     if relation == "between" and (len(refs) == 1 and refs[0].plural or objects.plural):
         spread = True  # 'split the blocks between the plate and the box'

@@ -27,7 +27,7 @@ def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
     acc = Acc()
     if cut is not None:
         for ex in _split_list(toks[cut + 1 :]):
-            ref = parse_ref(ex, pronouns)
+            ref = parse_ref(ex)  # 'except it' is always a pronoun
             if ref is not None:
                 acc.exclude.append(ref)
         toks[cut].used = True

@@ -8,7 +8,7 @@ import pytest
 
 from pfea_cli.agent.rules import RulesBrain
 from pfea_cli.language import dialog
-from tests.unit.test_rules_understanding import TOOLS, moves, scene
+from tests.unit.test_rules_understanding import DESK, FRUIT, TOOLS, moves, scene
 
 
 @pytest.mark.parametrize(
@@ -16,6 +16,9 @@ from tests.unit.test_rules_understanding import TOOLS, moves, scene
     [
         "take the hammer and the wrench and put it in the box",
         "the hammer and the wrench, put it in the box",
+        "the hammer and the wrench put it in the box please",
+        "put the hammer on top of the wrench and then put it in the box",
+        "put the pliers between the hammer and the wrench and then put it in the box",
         "grab the hammer or the wrench and put it in the box",
         "put the hammer or the wrench in the box",
     ],
@@ -41,6 +44,12 @@ def test_either_one_will_do_moves_one(text) -> None:
 def test_them_after_two_things_is_both() -> None:
     got = moves("take the hammer and the wrench and put them in the box", TOOLS)
     assert set(got) == {("hammer", "box"), ("wrench", "box")}
+
+
+def test_them_after_one_thing_put_by_another_is_both() -> None:
+    """'them' cannot be the one thing just moved: it and the thing it was put next to."""
+    got = moves("put the hammer next to the pliers and then put them in the box", TOOLS)
+    assert set(got[1:]) == {("hammer", "box"), ("pliers", "box")}
 
 
 def test_a_later_place_for_the_same_object_is_kept_and_is_the_goal() -> None:
@@ -127,3 +136,37 @@ def test_the_one_left_is_what_remains_not_the_left_side() -> None:
     got = moves("put the hammer and the wrench and the pliers in the box and the one left next "
                 "to it", TOOLS)  # fmt: skip
     assert got[-1][0] == "screwdriver"
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "put everything in the box except it",  # nothing said before for 'it'
+        "put the apple on the plate but leave it out",  # the move taken back
+        "put all the fruit on the plate but leave them alone",
+    ],
+)
+def test_a_pronoun_that_undoes_or_points_nowhere_is_asked(text) -> None:
+    plan = RulesBrain().plan(text, FRUIT)
+    assert not plan.steps
+    assert plan.asks, plan.message
+
+
+def test_leave_it_there_after_a_move_is_the_move() -> None:
+    assert moves("put the apple on the plate and leave it there", FRUIT) == [("apple", "plate")]
+
+
+def test_one_of_them_moves_one_of_what_was_said() -> None:
+    got = moves("the hammer and the wrench, put one of them in the box", TOOLS)
+    assert len(got) == 1 and got[0][0] in ("hammer", "wrench"), got
+
+
+def test_everything_except_it_leaves_what_it_stands_for() -> None:
+    got = moves("put the hammer next to the pliers and everything except it in the box", TOOLS)
+    assert ("hammer", "box") not in got and ("screwdriver", "box") in got, got
+
+
+def test_the_desk_mat_is_part_of_the_table() -> None:
+    plan = RulesBrain().plan("put the marker on the mat", DESK)
+    assert not plan.steps
+    assert "part of the table" in plan.message
