@@ -9,7 +9,7 @@ from dataclasses import replace
 from pfea_cli.language import keeping, refusals, stacking
 from pfea_cli.language.clauses import IN_IT, dest_index
 from pfea_cli.language.context import Context, Mention, use
-from pfea_cli.language.destinations import destination, pile_top, side_of_table
+from pfea_cli.language.destinations import destination, pile_top, place_of_it, side_of_table
 from pfea_cli.language.frames import Action, Keep, LineUp, Pick, Place, Ref, Stack, Unclear
 from pfea_cli.language.orders import read_order
 from pfea_cli.language.phrases import parse_ref
@@ -239,7 +239,7 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
     before = [t for t in toks[: max(0, start - 1)] if not t.function]
     fronted = verb is not None and before and not [t for t in obj_toks if not t.function]
     if fronted:  # 'everything except the soap goes on the white plate'
-        obj_toks, it = toks[: start - 1], [t for t in obj_toks if t.text == "it"]
+        obj_toks, it = toks[: start - 1], [t for t in obj_toks if t.text in _ONE_OF]
     while (  # 'share the fruit out between ...' (but 'the thing at the back' is a place)
         len(obj_toks) > 1 and obj_toks[-1].text in _PARTICLES and obj_toks[-2].kind != "DET"
     ):
@@ -270,7 +270,7 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
             objects = objects.with_(choice=True)  # 'the apple or the pear, whichever'
         relation = "in" if inside is not None and inside.text.startswith("in") else "on"
         nearest = (objects.nearest,) if objects.nearest else ()
-        anchor = pile_top(ctx, relation) or (ctx.dest[:1] if ctx.dest else ()) or nearest
+        anchor = pile_top(ctx, relation) or (place_of_it(ctx) if inside else ()) or nearest
         if inside is not None and anchor:  # 'put the fruit furthest from the plate on it'
             inside.used = True
             return Place(objects, relation, anchor, text=" ".join(t.text for t in toks))
@@ -292,6 +292,7 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
 
 
 _BESIDE = frozenset({"near", "left_of", "right_of", "in_front_of", "behind"})
+_ONE_OF = frozenset({"it", "that", "this", "that one", "this one"})
 
 
 def _not_it_too(objects: Ref, obj_toks: list[Token], toks: list[Token], ctx: Context) -> None:

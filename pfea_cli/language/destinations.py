@@ -167,6 +167,7 @@ def _dest_refs(
             # 'the eraser to the left of the marker and the clip to the left of that': a row,
             # so 'that' is the eraser (two things cannot both be just left of the marker)
             return (ctx.objects,)
+        _it_by(ctx, relation)
         return ctx.dest
     if relation == "between":
         two = _between_pair(dest)
@@ -196,6 +197,29 @@ def _between_pair(dest: list[Token]) -> tuple[Ref, ...]:
     assert first is not None and second is not None
     dest[k].used = True
     return (first, second)
+
+
+def place_of_it(ctx: Context) -> tuple[Ref, ...]:
+    """'..., then the banana on it': the place the clause before put things (asked when 'it'
+    could be the thing put there, too)."""
+    _it_by(ctx, "on")
+    return ctx.dest[:1]
+
+
+def _it_by(ctx: Context, relation: str) -> None:
+    """'put the marker next to the eraser and then put the clip on it': 'it' is the marker or
+    the eraser (after 'on the plate' or 'in the box' it is the place; 'left of the plate and
+    the apple right of it', a row, is the plate too); ask which."""
+    said, where = ctx.objects, ctx.dest
+    if relation in _BY or ctx.relation not in _BY or said is None or said.plural:
+        return
+    if not said.named() or not where or not all(r.named() and not r.plural for r in where):
+        return
+    others = " or ".join(r.words for r in where)
+    raise Unclear(f"Which do you mean by 'it': {said.words} or {others}?", slot="it")
+
+
+_BY = frozenset({"near", "left_of", "right_of", "in_front_of", "behind", "between"})
 
 
 def pile_top(ctx: Context, relation: str, top: bool = False) -> tuple[Ref, ...]:

@@ -19,6 +19,8 @@ from tests.unit.test_rules_understanding import DESK, FRUIT, TOOLS, moves, scene
         "the hammer and the wrench put it in the box please",
         "put the hammer on top of the wrench and then put it in the box",
         "put the pliers between the hammer and the wrench and then put it in the box",
+        "the hammer and the wrench put that in the box",
+        "put the hammer next to the wrench and then put the pliers on it",
         "grab the hammer or the wrench and put it in the box",
         "put the hammer or the wrench in the box",
     ],
@@ -170,3 +172,9 @@ def test_the_desk_mat_is_part_of_the_table() -> None:
     plan = RulesBrain().plan("put the marker on the mat", DESK)
     assert not plan.steps
     assert "part of the table" in plan.message
+
+
+def test_it_in_a_row_of_sides_is_the_place() -> None:
+    """'left of the pliers and the wrench right of it': a row around one thing."""
+    got = moves("put the hammer to the left of the pliers and the wrench to the right of it", TOOLS)
+    assert [g[:2] for g in got] == [("hammer", "pliers"), ("wrench", "pliers")]
