@@ -33,3 +33,29 @@ def measure(quantity: str, scene: Scene) -> Callable[[ObjectView], float]:
         "front": along(scene.front, 1.0),
     }
     return table.get(quantity, size)
+
+
+_SIDE_DIRECTION = {"left_of": ("right", -1.0), "right_of": ("right", 1.0),
+                   "in_front_of": ("front", 1.0), "behind": ("front", -1.0)}  # fmt: skip
+
+
+def on_side(
+    objs: list[ObjectView], anchor: ObjectView, side: str, scene: Scene
+) -> list[ObjectView]:
+    """'the fruit to the left of the cup': those more that way of the anchor than across, as
+    the user sees it (the nearest of them is then the one meant)."""
+    axis, sign = _SIDE_DIRECTION[side]
+    u = scene.right if axis == "right" else scene.front
+    a = anchor.position
+    out = []
+    for o in objs:
+        d = (o.position[0] - a[0], o.position[1] - a[1])
+        along = sign * (d[0] * u[0] + d[1] * u[1])
+        if along > abs(d[0] * u[1] - d[1] * u[0]):  # within 45 degrees of that side
+            out.append(o)
+    if not out:
+        from pfea_cli.agent.resolve import Refusal  # resolve ranks by these measures
+
+        where = {"left_of": "to the left of", "right_of": "to the right of"}.get(side, side)
+        raise Refusal(f"I see nothing {where.replace('_', ' ')} the {anchor.label}")
+    return out

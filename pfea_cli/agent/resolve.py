@@ -11,7 +11,7 @@ import contextlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from pfea_cli.agent.measures import measure
+from pfea_cli.agent.measures import measure, on_side
 from pfea_cli.knowledge import geometry, readings
 from pfea_cli.knowledge.catalog import catalog, is_fixture
 from pfea_cli.language.frames import Ref
@@ -276,6 +276,8 @@ def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
     if ref.nearest is not None:
         anchor = resolve(ref.nearest.with_(plural=False), scene, list(scene.obs.objects))[0]
         chosen = [o for o in chosen if o.name != anchor.name]
+        if ref.superlative is not None and ref.superlative[0] == "side":
+            chosen = on_side(chosen, anchor, ref.superlative[1], scene)
         far = ref.superlative == ("far", "max")
         sign = -1.0 if far else 1.0
         gap = lambda o: sign * geometry.footprint_gap(o, anchor)  # noqa: E731 - what looks nearest

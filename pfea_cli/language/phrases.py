@@ -1,6 +1,5 @@
 """Descriptions of objects: a run of tokens -> a Ref ('the two red fruits except the apple',
 'the thing you brush your teeth with', 'the block with the most sides', 'the F and the P').
-
 Every token a rule reads is marked used; the clause parser reports whatever content is left.
 """
 
@@ -14,11 +13,12 @@ from pfea_cli.language.tokens import Token
 
 _SIDES_WORDS = frozenset({"sides", "side", "corners", "corner", "vertices", "edges"})
 _NOMINAL = frozenset({"NAME", "CAT", "GEN", "REST", "LETTER", "COLOR", "TAG", "SYM"})
+_BY = frozenset({"near", "left_of", "right_of", "in_front_of", "behind"})
 
 
 def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
-    """The description these tokens give, or None when they name nothing. Reads coordination
-    ('X and Y'), alternatives ('X or Y'), exclusions ('except Z') and a nearest-reference."""
+    """The description these tokens give (or None when they name nothing): coordination,
+    alternatives ('X or Y'), exclusions ('except Z'), a reference ('nearest / left of Y')."""
     several = _coordinated(toks)
     toks = [t for t in toks if not t.used]  # read by another rule already
     if not toks:
@@ -71,8 +71,7 @@ _NEGATABLE = frozenset({"COLOR", "TAG", "CAT", "SYM", "SHAPE", "DET", "AUX", "GL
 
 
 def _split_or(toks: list[Token]) -> list[list[Token]]:
-    """'the apple or the pear': alternatives. Not after a negation: 'the block that isn't red
-    or blue' is one description, neither red nor blue."""
+    """'the apple or the pear': alternatives; not after a negation ('isn't red or blue')."""
     parts: list[list[Token]] = [[]]
     negated = False
     for t in toks:
@@ -221,13 +220,14 @@ def _step(toks: list[Token], k: int, acc: Acc, pronouns: bool) -> int:
     t = toks[k]
     nxt = toks[k + 1] if k + 1 < len(toks) else None
     kind = t.kind
-    if kind in ("NEAREST", "FARTHEST") and k + 1 < len(toks):
+    by = kind == "REL" and t.value in _BY and k > 0  # 'the one next to / left of the stapler'
+    if (by or kind in ("NEAREST", "FARTHEST")) and k + 1 < len(toks):
         ref = parse_ref(toks[k + 1 :], pronouns)
         if ref is not None:
             t.used = True
             acc.nearest = ref
-            if kind == "FARTHEST":
-                acc.superlative = ("far", "max")
+            if kind == "FARTHEST" or (by and t.value != "near"):
+                acc.superlative = ("far", "max") if kind == "FARTHEST" else ("side", t.value)
             return len(toks)
     bounded = _side_bounds(toks, k)
     if bounded is not None:  # 'with more than four sides', 'at least five corners'

@@ -1,0 +1,32 @@
+"""Objects described by where they are against another: 'the fruit next to the pear', 'the
+one to the left of the orange' (the nearest of those on that side, as the user sees it), and a
+refusal when nothing is on that side."""
+
+from __future__ import annotations
+
+import pytest
+
+from pfea_cli.agent.rules import RulesBrain
+from tests.unit.test_rules_understanding import FRUIT, moves
+
+# FRUIT, left to right 15 cm apart: apple, banana, orange, pear, plate, cup
+
+
+@pytest.mark.parametrize(
+    "text, moved",
+    [
+        ("put the fruit next to the pear on the plate", "orange"),
+        ("put the one by the apple on the plate", "banana"),
+        ("put the fruit to the right of the banana on the plate", "orange"),
+        ("put the fruit to the left of the orange on the plate", "banana"),
+        ("put the fruit that is left of the pear on the plate", "orange"),
+    ],
+)
+def test_the_thing_by_or_beside_another_is_the_nearest_that_way(text, moved) -> None:
+    assert moves(text, FRUIT) == [(moved, "plate")]
+
+
+def test_nothing_on_that_side_is_said_and_nothing_moves() -> None:
+    plan = RulesBrain().plan("put the fruit to the left of the apple on the plate", FRUIT)
+    assert not plan.steps
+    assert "left of the apple" in plan.message
