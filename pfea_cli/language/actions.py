@@ -223,8 +223,9 @@ def _verbless(toks: list[Token], ctx: Context) -> list[Action]:
         use([t for t in toks if t.kind == "QUANT" and t.value == "only"])
         return _done(ctx, Place(ref, relation, (where,), text=" ".join(t.text for t in toks)))
     if ctx.last is not None and not isinstance(ctx.last, Keep):
-        use([t for t in toks if t.text in _TOO])
-        return _done(ctx, _with_objects(ctx.last, ref))
+        use([t for t in toks if t.text in _TOO])  # 'X on the hexagon, then the square': a pile
+        top = pile_top(ctx, "on") if isinstance(ctx.last, Place) else ()
+        return _done(ctx, Place(ref, "on", top) if top else _with_objects(ctx.last, ref))
     ctx.mentions.append(Mention(ref))
     return []
 

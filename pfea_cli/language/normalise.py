@@ -53,6 +53,7 @@ def normalise(text: str) -> list[str]:
                r"ones|block|blocks|plate|bowl|bowls|most|end|corner|edge|to|at|on|in|next))",
                r"\1\2", s)  # fmt: skip
     s = _towers(s)
+    s = _stack_direction(s)
     s = _said_as_wishes(s)
     # 'one block per bowl', 'two per plate': one in each bowl
     s = re.sub(r"\b(one|two|three|1|2|3) (?:\w+ )?per\b", r"\1 in each", s)
@@ -270,3 +271,16 @@ _ENDERS = frozenset(
         "behind",
     }
 )
+
+
+def _stack_direction(s: str) -> str:
+    """'stack p, h, f and a from the bottom up' / 'bottom to top': in the order said, the first
+    at the bottom; 'top to bottom' / 'from the top down': the first on top. 'In order of how
+    many sides they have': by number of sides."""
+    s = re.sub(
+        r",? (?:from )?(?:the )?bottom (?:to (?:the )?top|up(?:wards)?)\b", " in that order", s
+    )
+    s = re.sub(r",? (?:from )?(?:the )?top (?:to (?:the )?bottom|down(?:wards)?)\b",
+               " in that order top first", s)  # fmt: skip
+    return re.sub(r"\bin order of how many (sides|corners|edges|points)(?: (?:they|it) (?:have|has"
+                  r"|got))?", r"by number of \1", s)  # fmt: skip

@@ -16,7 +16,8 @@ _STACK_TEXT = frozenset({"stack", "stack up", "pile up", "pile", "tower", "stack
 _LINE_TEXT = frozenset({"line up", "line", "lay out", "put in a row", "row up"})
 _ENDS = frozenset({"bottom", "top", "base", "foundation"})
 _AS_LISTED = frozenset({"in that order", "in this order", "in the order i said",
-                        "in the order i named them", "in that sequence"})  # fmt: skip
+                        "in the order i named them", "in that sequence",
+                        "in that order top first"})  # fmt: skip
 
 
 def _use(toks: list[Token]) -> None:
@@ -124,7 +125,9 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
     said = [t for t in toks if t.text in _AS_LISTED]
     if said and objects is not None and len(objects.names) >= 2 and not seq:
         _use(said)  # 'stack the hexagon, the pentagon and the square, in that order'
-        seq = tuple(Ref(words=w, names=(g,)) for g, w in zip(objects.names, objects.name_words))
+        said_as = objects.name_words or tuple(min(g) for g in objects.names)  # letters: ids
+        seq = tuple(Ref(words=w, names=(g,)) for g, w in zip(objects.names, said_as))
+        seq = seq[::-1] if any(t.text.endswith("top first") for t in said) else seq
     base = None
     if di is not None:
         body[di].used = True

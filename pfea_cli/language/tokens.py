@@ -264,8 +264,9 @@ def _unknown(word: str, index: int) -> Token:
     return Token(word, "WORD", word, index)
 
 
+_AS_ORDERED = frozenset({"in that order", "in this order", "in that order top first"})
 _ARRANGEMENT_NOUNS = frozenset({"stack", "pile", "tower", "row", "line", "heap", "column"})
-_LETTER_NEIGHBOURS = frozenset({"REL", "PUNCT", "CONJ", "EXCEPT", "VERB", "QUESTION"})
+_LETTER_NEIGHBOURS = frozenset({"REL", "PUNCT", "CONJ", "EXCEPT", "VERB", "QUESTION", "SEQ"})
 
 
 def _letters(tokens: list[Token]) -> None:
@@ -279,7 +280,9 @@ def _letters(tokens: list[Token]) -> None:
         ends = after is None or after.kind in _LETTER_NEIGHBOURS or after.text in ("on top",)
         if after is not None and after.text in _ARRANGEMENT_NOUNS:
             continue  # 'in a stack', 'into a row': a verb that is also the noun after 'a'
-        if after_the or (ends and before is not None and before.kind != "VERB"):
+        listed = any(u is not None and u.kind == "LETTER" for u in (before, after))  # 'a f h'
+        ends = ends or (after is not None and after.text in _AS_ORDERED)  # 'p h f a in that order'
+        if after_the or listed or (ends and before is not None and before.kind != "VERB"):
             tokens[k] = Token("a", "LETTER", "A", k)
 
 

@@ -295,7 +295,7 @@ GLUE = ("use", "used", "using", "come", "comes", "made", "has", "have", "having"
         "alphabet", "letter", "earlier", "later", "than", "like", "look", "looks", "for",
         "with", "of", "in", "on", "to", "at", "by", "can", "could", "you", "your",
         "we", "as", "in that order", "in this order", "in the order i said",
-        "in the order i named them", "in that sequence")  # fmt: skip
+        "in the order i named them", "in that sequence", "in that order top first")  # fmt: skip
 """Words of a relative clause inside a description ('the things you use in the bathroom',
 'the letters that come before G in the alphabet'): read only around a tag or test."""
 

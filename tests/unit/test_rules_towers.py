@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from tests.unit.test_rules_understanding import BLOCKS, CORNERS, moves
+from tests.unit.test_rules_understanding import BLOCKS, CORNERS, LETTERS, moves
 
 
 def _top(steps: list[tuple[str, ...]]) -> str:
@@ -50,3 +50,46 @@ def test_two_towers_are_the_placements_said(text) -> None:
 def test_a_layer_in_the_middle_is_its_place_in_the_tower() -> None:
     text = "make a tower of the three blocks, green at the bottom, blue in the middle, red on top"
     assert moves(text, BLOCKS) == [("blue block", "green block"), ("red block", "blue block")]
+
+
+def _pile(steps: list[tuple[str, ...]]) -> list[str]:
+    """Bottom to top, from stack_on steps (object, base)."""
+    on = {base: obj for obj, base in steps}
+    bottom = next(base for _, base in steps if base not in {o for o, _ in steps})
+    out = [bottom]
+    while out[-1] in on:
+        out.append(on[out[-1]])
+    return out
+
+
+A, F, H, P = (f"letter {x} block" for x in "AFHP")
+
+
+@pytest.mark.parametrize(
+    "text, pile",
+    [
+        ("stack h on a and then f on h", [A, H, F]),  # 'on a and': the letter, not the article
+        ("stack p, h, f and a from bottom to top", [P, H, F, A]),
+        ("stack the letters p h f a from the bottom up", [P, H, F, A]),
+        ("stack the letters a f h p from top to bottom", [P, H, F, A]),
+        ("stack p h f a in that order", [P, H, F, A]),
+        ("stack a f h p bottom to top", [A, F, H, P]),
+    ],
+)
+def test_letters_listed_bottom_up_or_top_down(text, pile) -> None:
+    assert _pile(moves(text, LETTERS)) == pile
+
+
+def test_then_the_next_one_goes_on_the_pile() -> None:
+    """'put the pentagon on the hexagon then the square then the triangle': the square cannot
+    also sit on the hexagon, it goes on the pentagon."""
+    got = moves("put the pentagon on the hexagon then the square then the triangle", CORNERS)
+    assert _pile(got) == ["hexagon block", "pentagon block", "square block", "triangle block"]
+
+
+def test_in_order_of_how_many_sides_is_by_sides() -> None:
+    got = _pile(moves("stack the shapes in order of how many sides they have", CORNERS))
+    assert got in (
+        ["triangle block", "square block", "pentagon block", "hexagon block"],
+        ["hexagon block", "pentagon block", "square block", "triangle block"],
+    )
