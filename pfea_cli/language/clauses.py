@@ -68,6 +68,15 @@ def _per_each(toks: list[Token], k: int) -> bool:
     )  # fmt: skip
 
 
+_BY = frozenset({"near", "left_of", "right_of", "in_front_of", "behind"})
+
+
+def _only_place(rest: list[Token]) -> bool:
+    """'the middle', 'the corner': where among others (not the floor or the fridge)."""
+    wheres = ("middle", "center", "centre", "corner")
+    return bool(rest) and all(u.kind in ("DET", "LOC") for u in rest) and rest[-1].text in wheres
+
+
 def dest_index(toks: list[Token]) -> int | None:
     """Index of the relation that opens the destination: the last spatial relation followed by
     something that can be a destination ('in the box', 'on it', 'next to the cup')."""
@@ -75,6 +84,10 @@ def dest_index(toks: list[Token]) -> int | None:
         t = toks[k]
         if t.kind != "REL" or _per_each(toks, k):
             continue
+        if toks[-1].text in IN_IT and t.value in _BY and k > 0:
+            return None  # 'put the fruit right next to the plate on it': a description
+        if k > 0 and toks[k - 1].kind in ("NAME", "CAT") and _only_place(toks[k + 1 :]):
+            continue  # 'in the bowl in the middle': which bowl, not where in it
         after = [
             u
             for u in toks[k + 1 :]

@@ -28,6 +28,9 @@ def side_of_table(toks: list[Token]) -> str:
     return ""
 
 
+_LOCS = frozenset({"side", "edge", "corner", "middle", "center", "centre"})
+
+
 def destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Action:
     """Where `objects` go: `rel` and the tokens after it."""
     relation = rel.value
@@ -40,7 +43,8 @@ def destination(objects: Ref, rel: Token, dest: list[Token], ctx: Context) -> Ac
         raise Unclear(f"I can't put things {words} something; {_can_do()}", (rel.text,))
     per_dest, spread, dest = _distribution(dest, objects)
     loc = next((t for t in dest if t.kind == "LOC"), None)
-    if loc is not None and loc.text in ("side", "edge", "corner", "middle", "center", "centre"):
+    named = any(t.kind in ("CAT", "NAME") for t in dest[: dest.index(loc)]) if loc else False
+    if loc is not None and loc.text in _LOCS and not named:  # ('the bowl in the middle': one)
         pos = next((t.text for t in dest if t.kind == "POS"), "")
         use(dest)  # 'on the right side', 'in the middle': of the table, with nothing to aim at
         where = f"{pos.capitalize()} of what?" if pos else f"The {loc.text} of what?"

@@ -54,6 +54,9 @@ def normalise(text: str) -> list[str]:
                r"\1\2", s)  # fmt: skip
     s = _towers(s)
     s = _stack_direction(s)
+    # 'the last fruit on the right', 'the first block on the left': the one at that end
+    s = re.sub(r"\b(?:very )?(?:last|first) ((?:\w+ )?)(?:one )?on the (?:far |very )?"
+               r"(left|right)\b", r"\1on the far \2", s)  # fmt: skip
     s = _said_as_wishes(s)
     # 'one block per bowl', 'two per plate': one in each bowl
     s = re.sub(r"\b(one|two|three|1|2|3) (?:\w+ )?per\b", r"\1 in each", s)

@@ -191,6 +191,10 @@ SUPERLATIVES: dict[str, tuple[str, str]] = {
     "nearest to the robot": ("front", "min"), "closest to the arm": ("front", "min"),
     "nearest the arm": ("front", "min"), "closest to you": ("front", "min"),
     "nearest you": ("front", "min"), "nearest to you": ("front", "min"),
+    # the camera looks from the user's side
+    "closest to the camera": ("front", "max"), "nearest the camera": ("front", "max"),
+    "nearest to the camera": ("front", "max"), "furthest from the camera": ("front", "min"),
+    "farthest from the camera": ("front", "min"),
     "farthest from the robot": ("front", "max"), "furthest from the robot": ("front", "max"),
     "farthest from you": ("front", "max"), "furthest from you": ("front", "max"),
     "farthest from me": ("front", "min"), "furthest from me": ("front", "min"),

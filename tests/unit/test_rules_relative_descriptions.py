@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 
 from pfea_cli.agent.rules import RulesBrain
-from tests.unit.test_rules_understanding import FRUIT, moves
+from tests.unit.test_rules_understanding import BLOCKS, FRUIT, moves
 
 # FRUIT, left to right 15 cm apart: apple, banana, orange, pear, plate, cup
 
@@ -30,3 +30,22 @@ def test_nothing_on_that_side_is_said_and_nothing_moves() -> None:
     plan = RulesBrain().plan("put the fruit to the left of the apple on the plate", FRUIT)
     assert not plan.steps
     assert "left of the apple" in plan.message
+
+
+@pytest.mark.parametrize(
+    "text, moved",
+    [
+        ("put the last fruit on the right on the plate", ("pear", "plate")),
+        ("put the first fruit on the left on the plate", ("apple", "plate")),
+        ("put the fruit right next to the plate on it", ("pear", "plate")),
+    ],
+)
+def test_ends_of_a_row_and_a_description_before_on_it(text, moved) -> None:
+    assert moves(text, FRUIT) == [moved]
+
+
+def test_the_bowl_in_the_middle_is_a_destination_among_bowls() -> None:
+    # BLOCKS, left to right: red, green, blue block, then the red, green, blue bowl
+    assert moves("put the red block in the bowl in the middle", BLOCKS) == [
+        ("red block", "green bowl")
+    ]
