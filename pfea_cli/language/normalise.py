@@ -53,10 +53,7 @@ def normalise(text: str) -> list[str]:
                r"ones|block|blocks|plate|bowl|bowls|most|end|corner|edge|to|at|on|in|next))",
                r"\1\2", s)  # fmt: skip
     s = _towers(s)
-    s = _stack_direction(s)
-    # 'the last fruit on the right', 'the first block on the left': the one at that end
-    s = re.sub(r"\b(?:very )?(?:last|first) ((?:\w+ )?)(?:one )?on the (?:far |very )?"
-               r"(left|right)\b", r"\1on the far \2", s)  # fmt: skip
+    s = _orders_and_ends(s)
     s = _said_as_wishes(s)
     # 'one block per bowl', 'two per plate': one in each bowl
     s = re.sub(r"\b(one|two|three|1|2|3) (?:\w+ )?per\b", r"\1 in each", s)
@@ -285,5 +282,26 @@ def _stack_direction(s: str) -> str:
     )
     s = re.sub(r",? (?:from )?(?:the )?top (?:to (?:the )?bottom|down(?:wards)?)\b",
                " in that order top first", s)  # fmt: skip
+    s = re.sub(r",? starting (?:from|at|with) the top\b", " in that order top first", s)
+    s = re.sub(r",? starting (?:from|at|with) the bottom\b", " in that order", s)
     return re.sub(r"\bin order of how many (sides|corners|edges|points)(?: (?:they|it) (?:have|has"
                   r"|got))?", r"by number of \1", s)  # fmt: skip
+
+
+def _orders_and_ends(s: str) -> str:
+    """The request said as a wish ('what i want you to do is ...'), stacks said bottom up or top
+    down, and the ends of a row or of the alphabet."""
+    # 'so what i want you to do is take ...', 'what i'd like is for you to ...': the request
+    s = re.sub(r"\b(?:so |and |ok |okay )?what (?:i|we) (?:want|need|would like|'d like|d like)"
+               r" (?:you to do |for you to do )?is (?:for you to |to |that you )?", "",
+               s)  # fmt: skip
+    # 'so the first letter of the alphabet is on top': the earliest letter (one description)
+    s = re.sub(
+        r"\bthe (first|last) letter (?:of|in) the alphabet\b",
+        lambda m: "the earliest letter" if m.group(1) == "first" else "the latest letter",
+        s,
+    )
+    # 'the last fruit on the right', 'the first block on the left': the one at that end
+    s = re.sub(r"\b(?:very )?(?:last|first) ((?:\w+ )?)(?:one )?on the (?:far |very )?"
+               r"(left|right)\b", r"\1on the far \2", s)  # fmt: skip
+    return _stack_direction(s)

@@ -98,6 +98,10 @@ def _ordered_where_they_are(verb: Token, toks: list[Token]) -> bool:
 def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> Stack | Place:
     """'stack X [on B] [order]', 'make a tower of X with Y at the bottom', 'stack X on Y'."""
     order = read_order(toks)
+    down = [t for t in toks if t.text == "in that order top first"]
+    if order is not None and down:  # 'alphabetically from top to bottom': A on top
+        _use(down)
+        order = (order[0], "desc" if order[1] == "asc" else "asc")
     _use([t for t in toks if t.kind == "TOGETHER" or t.kind == "STACKNOUN"])
     _use([t for t in toks if t.text in ("up", "so", "so that", "each other", "on top")])
     body = toks[toks.index(verb) + 1 :] if verb is not None else toks
@@ -217,8 +221,8 @@ def _ends(body: list[Token]) -> tuple[dict[str, Ref], list[Token]]:
             continue
         while start > 0 and body[j].text in ("one", "ones") and _modifies(body[start - 1]):
             start -= 1  # 'with the red one on top': 'red one', not 'one'
-        while start > 0 and body[start - 1].kind in ("DET", "QUANT"):
-            start -= 1
+        while start > 0 and body[start - 1].kind in ("DET", "QUANT", "SUP"):
+            start -= 1  # 'so the earliest letter is on top': 'earliest' too
         span = body[start : j + 1]
         ref = parse_ref(span)
         if ref is None:

@@ -191,6 +191,7 @@ SUPERLATIVES: dict[str, tuple[str, str]] = {
     "nearest to the robot": ("front", "min"), "closest to the arm": ("front", "min"),
     "nearest the arm": ("front", "min"), "closest to you": ("front", "min"),
     "nearest you": ("front", "min"), "nearest to you": ("front", "min"),
+    "earliest": ("letter", "min"), "latest": ("letter", "max"),
     # the camera looks from the user's side
     "closest to the camera": ("front", "max"), "nearest the camera": ("front", "max"),
     "nearest to the camera": ("front", "max"), "furthest from the camera": ("front", "min"),

@@ -28,6 +28,9 @@ from tests.unit.test_rules_understanding import BLOCKS, FRUIT, LETTERS, PLATES, 
         ("could you maybe stack the letter a on top of the letter f and then if you can also put "
          "the h on top of the a thatd be great", LETTERS,
          {("letter A block", "letter F block"), ("letter H block", "letter A block")}),
+        ("so what i want you to do is take the letter p and stack it on the letter h and then "
+         "take the f and put it in the box", LETTERS,
+         {("letter P block", "letter H block"), ("letter F block", "box")}),
     ],
 )  # fmt: skip
 def test_long_chatty_commands(text, obs, expected) -> None:

@@ -93,3 +93,19 @@ def test_in_order_of_how_many_sides_is_by_sides() -> None:
         ["triangle block", "square block", "pentagon block", "hexagon block"],
         ["hexagon block", "pentagon block", "square block", "triangle block"],
     )
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "stack the letters alphabetically from top to bottom",
+        "stack the letters in alphabetical order starting from the top",
+        "stack the letters so the first letter of the alphabet is on top",
+    ],
+)
+def test_an_order_read_from_the_top_puts_its_first_on_top(text) -> None:
+    assert _pile(moves(text, LETTERS))[-1] == A
+
+
+def test_the_earliest_letter_is_the_first_alphabetically() -> None:
+    assert moves("put the earliest letter in the box", LETTERS) == [(A, "box")]
