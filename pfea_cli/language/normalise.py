@@ -290,7 +290,10 @@ def _stack_direction(s: str) -> str:
 
 def _orders_and_ends(s: str) -> str:
     """The request said as a wish ('what i want you to do is ...'), stacks said bottom up or top
-    down, and the ends of a row or of the alphabet."""
+    down, the ends of a row or of the alphabet, 'non food items', 'what you use to ...'."""
+    s = re.sub(r"\bnon (\w+) (items|things|stuff|objects|ones)\b", r"\2 that aren't \1", s)
+    s = re.sub(r"(^|\bput |\bmove |\btake )what (?=you (?:use|need|want) (?:to|for)\b)",
+               r"\1the thing ", s)  # fmt: skip
     # 'so what i want you to do is take ...', 'what i'd like is for you to ...': the request
     s = re.sub(r"\b(?:so |and |ok |okay )?what (?:i|we) (?:want|need|would like|'d like|d like)"
                r" (?:you to do |for you to do )?is (?:for you to |to |that you )?", "",

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 
 from pfea_cli.agent.rules import RulesBrain
-from tests.unit.test_rules_understanding import BLOCKS, FRUIT, moves
+from tests.unit.test_rules_understanding import BLOCKS, FRUIT, moves, scene
 
 # FRUIT, left to right 15 cm apart: apple, banana, orange, pear, plate, cup
 
@@ -49,3 +49,17 @@ def test_the_bowl_in_the_middle_is_a_destination_among_bowls() -> None:
     assert moves("put the red block in the bowl in the middle", BLOCKS) == [
         ("red block", "green bowl")
     ]
+
+
+DAILY = scene("toothbrush", "soap", "cup", "sponge", "cookie", "box")
+
+
+@pytest.mark.parametrize(
+    "text, moved",
+    [
+        ("put the non food items in the box", {"toothbrush", "bar of soap", "cup", "sponge"}),
+        ("put what you use to brush your teeth in the box", {"toothbrush"}),
+    ],
+)
+def test_non_x_items_and_what_you_use(text, moved) -> None:
+    assert {obj for obj, _ in moves(text, DAILY)} == moved
