@@ -11,6 +11,7 @@ import contextlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
+from pfea_cli.agent import exceptions
 from pfea_cli.agent.measures import measure, on_side
 from pfea_cli.knowledge import geometry, readings
 from pfea_cli.knowledge.catalog import catalog, is_fixture
@@ -93,7 +94,7 @@ def resolve(ref: Ref, scene: Scene, pool: list[ObjectView] | None = None) -> lis
         chosen = [o for o in chosen if is_inside(o, scene) is None]
     named = ref.named()
     chosen = [o for o in chosen if o.name not in scene.kept or o.name in named]
-    chosen = _exclude(ref, scene, chosen)
+    chosen = exceptions.apply(ref, scene, chosen, resolve)
     if not chosen:
         raise Refusal(_missing(ref) + _unnamed(scene))
     return _pick(ref, scene, chosen)
@@ -231,34 +232,6 @@ def _tags(o: ObjectView) -> tuple[str, ...]:
 
 def _letter(o: ObjectView) -> str:
     return str(o.attributes.get("letter") or "")
-
-
-def _exclude(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
-    drop: set[str] = set()
-    everything = list(scene.obs.objects)
-    for ex in ref.exclude:
-        # 'everything except the cup and the plate': each named one on its own, so one not in
-        # view (or the destination itself) does not lose the others
-        parts = [ex.with_(names=(n,), name_words=ex.name_words[k : k + 1])
-                 for k, n in enumerate(ex.names)] if ex.names else [ex]  # fmt: skip
-        if ex.names and (ex.categories or ex.colors or ex.tags):
-            parts = [ex]
-        for part in parts:
-            try:
-                if _among_these(part):  # 'the fruits except the biggest one': of the fruits
-                    drop |= {o.name for o in resolve(part, scene, chosen)}
-                    continue
-                drop |= {o.name for o in resolve(part.with_(plural=True), scene, everything)}
-            except Refusal:
-                continue  # 'everything except the pear' with no pear in view: nothing to leave out
-    return [o for o in chosen if o.name not in drop]
-
-
-def _among_these(ex: Ref) -> bool:
-    """An exception picked out by rank among the objects said ('the biggest one', 'the
-    leftmost', 'the one nearest the box'), not by what it is."""
-    ranked = ex.superlative is not None or ex.ordinal is not None or ex.nearest is not None
-    return ranked and not (ex.names or ex.categories or ex.tags or ex.colors)
 
 
 def _missing(ref: Ref) -> str:

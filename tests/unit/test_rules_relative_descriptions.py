@@ -63,3 +63,17 @@ DAILY = scene("toothbrush", "soap", "cup", "sponge", "cookie", "box")
 )
 def test_non_x_items_and_what_you_use(text, moved) -> None:
     assert {obj for obj, _ in moves(text, DAILY)} == moved
+
+
+@pytest.mark.parametrize(
+    "text, moved",
+    [
+        ("put the blocks in the red bowl but only the ones that aren't red",
+         {"green block", "blue block"}),
+        ("put the fruit on the plate but only the yellow one", {"banana"}),
+    ],
+)  # fmt: skip
+def test_but_only_keeps_those_it_names(text, moved) -> None:
+    """'but only ...' restricts what was said; read as an exception, it moved the others."""
+    obs = BLOCKS if "block" in text else FRUIT
+    assert {obj for obj, _ in moves(text, obs)} == moved
