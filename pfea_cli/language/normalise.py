@@ -291,6 +291,7 @@ def _stack_direction(s: str) -> str:
 def _orders_and_ends(s: str) -> str:
     """The request said as a wish ('what i want you to do is ...'), stacks said bottom up or top
     down, the ends of a row or of the alphabet, 'non food items', 'what you use to ...'."""
+    s = _requests(s)
     s = re.sub(r"\bnon (\w+) (items|things|stuff|objects|ones)\b", r"\2 that aren't \1", s)
     s = re.sub(r"(^|\bput |\bmove |\btake )what (?=you (?:use|need|want) (?:to|for)\b)",
                r"\1the thing ", s)  # fmt: skip
@@ -308,3 +309,26 @@ def _orders_and_ends(s: str) -> str:
     s = re.sub(r"\b(?:very )?(?:last|first) ((?:\w+ )?)(?:one )?on the (?:far |very )?"
                r"(left|right)\b", r"\1on the far \2", s)  # fmt: skip
     return _stack_direction(s)
+
+
+_TABLE = r"(?:my |the |this |your )?(?:desk|table|workspace|tabletop)"
+
+
+def _requests(s: str) -> str:
+    """How people wrap a request: 'here's what i need', 'sort the blocks by putting each one
+    into ...', 'pack up', 'but do it in alphabetical order', 'skip the h', 'the toothbrush
+    should not be moved'."""
+    s = re.sub(r"\b(?:so |ok |okay )?here(?:'s| is) what (?:i|we) (?:need|want|would like|'d like)"
+               r"(?: you to do)?\b", "", s)  # fmt: skip
+    s = re.sub(r"\b(?:sort|tidy|organi[sz]e|clean|clear|arrange)(?: up)? (.+?),? by (?:putting|"
+               r"placing|moving|dropping) (?:each one |each of them |them all |them |it |every one"
+               r" |all of them )?",
+               lambda m: "put " if re.fullmatch(_TABLE, m.group(1)) else f"put {m.group(1)} ",
+               s)  # fmt: skip
+    s = re.sub(r"\b(pack|box) up\b", r"\1", s)
+    s = re.sub(r"\b(?:,? (?:but|and) )?do (?:it|this|that|them) (alphabetically|in (?:\w+ ){0,2}"
+               r"order)\b", r" \1", s)  # fmt: skip
+    s = re.sub(r"\b(?:,? (?:but|and) )?(?:skip|leave out|miss out) (the|that|this)\b",
+               r" except \1", s)  # fmt: skip
+    return re.sub(r"\b(the (?:\w+ ){0,2}?\w+) (?:should|must|shall|will|can|may)(?: not|n't) (?:be "
+                  r"moved|be touched|move)\b", r"don't move \1", s)  # fmt: skip

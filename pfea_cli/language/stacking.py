@@ -138,7 +138,8 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
         base = parse_ref(base_toks, pronouns=False)
         if base is not None and base.rest and not base.categories:
             base = None  # 'stack every block on top of the others': on each other
-    if objects is None and not seq and "bottom" in ends and "top" in ends:
+    ranked = any(r.superlative is not None for r in ends.values())  # 'the biggest at the bottom'
+    if objects is None and not seq and "bottom" in ends and "top" in ends and not ranked:
         seq = (ends["bottom"], ends["top"])  # 'a tower with the bar at the bottom, X on top'
     if objects is None and not seq:
         objects = Ref(words="blocks", categories=("block", "letter"), plural=True)

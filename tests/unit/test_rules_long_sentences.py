@@ -8,7 +8,16 @@ from __future__ import annotations
 
 import pytest
 
-from tests.unit.test_rules_understanding import BLOCKS, FRUIT, LETTERS, PLATES, TOOLS, moves
+from tests.unit.test_rules_understanding import (
+    BLOCKS,
+    CORNERS,
+    FRUIT,
+    LETTERS,
+    PLATES,
+    TOOLS,
+    moves,
+    scene,
+)
 
 
 @pytest.mark.parametrize(
@@ -70,3 +79,32 @@ def test_mixing_them_up_so_each_sits_in_another_colour() -> None:
 )  # fmt: skip
 def test_sides_typos_and_manners(text, expected) -> None:
     assert moves(text, FRUIT) == expected
+
+
+SNACKS_AND_BRUSH = scene("chips", "chocolate_bar", "cookie", "chewing_gum", "toothbrush", "box")
+
+
+@pytest.mark.parametrize(
+    "text, obs, expected",
+    [
+        ("here is what i need the lemon on the white plate", PLATES, {("lemon", "white plate")}),
+        ("sort the blocks by putting each one into the bowl of the same colour", BLOCKS,
+         {("red block", "red bowl"), ("green block", "green bowl"), ("blue block", "blue bowl")}),
+        ("could you tidy up my desk by putting the hammer and the wrench in the box", TOOLS,
+         {("hammer", "box"), ("wrench", "box")}),
+        ("put the letters in the box but skip the h", LETTERS,
+         {("letter A block", "box"), ("letter F block", "box"), ("letter P block", "box")}),
+        ("can you pack up the tools", TOOLS,
+         {("hammer", "box"), ("wrench", "box"), ("pliers", "box"), ("screwdriver", "box")}),
+        ("put all the snacks in the box except the gum and the toothbrush should not be moved",
+         SNACKS_AND_BRUSH,
+         {("cookie", "box"), ("bag of chips", "box"), ("chocolate bar", "box")}),
+    ],
+)  # fmt: skip
+def test_requests_wrapped_in_everyday_talk(text, obs, expected) -> None:
+    assert set(moves(text, obs)) == expected
+
+
+def test_a_tower_by_its_ranked_ends_is_of_all_of_them() -> None:
+    got = moves("make a tower with the biggest at the bottom and the smallest on top", CORNERS)
+    assert len(got) == 3
