@@ -89,7 +89,11 @@ def resolve(ref: Ref, scene: Scene, pool: list[ObjectView] | None = None) -> lis
         return _one_of(ref, scene, pool)
     pool = list(scene.movable if pool is None else pool)
     chosen = _base(ref, scene, pool)
+    # 'the savoury snack and the toothbrush': the snack's words describe the snack, not the
+    # toothbrush said by name (which the filter dropped)
+    by_name = _base(ref.with_(categories=()), scene, pool) if ref.names and ref.categories else []
     chosen = _filters(ref, chosen)
+    chosen += [o for o in by_name if o not in chosen]
     if ref.location == "table":
         chosen = [o for o in chosen if is_inside(o, scene) is None]
     named = ref.named()
@@ -261,6 +265,8 @@ def _pick(ref: Ref, scene: Scene, chosen: list[ObjectView]) -> list[ObjectView]:
         quantity, end = ref.superlative
         if quantity == "middle":  # 'the block in the middle': of an odd row, left to right
             return [_middle(chosen, scene, ref)]
+        if quantity in ("sides", "letter"):  # 'the one with the fewest sides': of the shapes
+            chosen = [o for o in chosen if o.attributes.get(quantity)] or chosen
         key = measure(quantity, scene)
         chosen = sorted(chosen, key=key, reverse=end == "max")
         margin = CLOSE_CALL_M if quantity in ("left", "right", "front") else 0.0

@@ -25,6 +25,17 @@ STOP_WORDS = frozenset(
 )
 
 
+EVERYDAY_THINGS = frozenset(
+    "ruler rulers pencil pencils scissors phone keys key book books notebook laptop mouse "
+    "keyboard glasses wallet bottle knife fork spoon glass paper remote charger headphones watch "
+    "towel comb shampoo candle lamp ball toy screw screws nail nails glue calculator ring coin "
+    "battery batteries folder envelope stamp dice card cards cable plug lid jar "
+    "tin sock shoe hat".split()
+)
+"""Everyday things not in the catalog: a word for one is what the user said, not a slip for a
+visible object that spells alike ('the ruler' is not the rubber)."""
+
+
 @dataclass(frozen=True)
 class Correction:
     heard: str
@@ -100,7 +111,7 @@ def correct(text: str, obs: Observation, max_ratio: float) -> tuple[str, list[Co
     out = []
     for token in re.findall(r"[\w'-]+|[^\w\s]+|\s+", text):
         low = token.lower()
-        said = low in STOP_WORDS or low in known_words or low not in kept
+        said = low in STOP_WORDS or low in known_words or low not in kept or low in EVERYDAY_THINGS
         if not re.match(r"[a-z]{3,}$", low) or said:
             out.append(token)
             continue

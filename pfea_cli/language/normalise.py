@@ -156,9 +156,9 @@ def _towers(s: str) -> str:
     s = re.sub(r"[,.]? ?(?:and )?leave (?:them|it|those) (?:as|like|in) (?:two|2|three|separate)"
                r"(?: little| small| separate)? (?:towers|stacks|piles)\b", "", s)  # fmt: skip
     # 'make two towers: the triangle on the square, ...': the placements say what the towers are
-    s = re.sub(r"\b(?:make|build|do|create) (?:me )?(?:two|2|three|3|a couple of|a few|some|"
-               r"separate) (?:little |small |separate )?(?:towers|stacks|piles)\b ?[,:;.]? ?"
-               r"(?:with |of |like this |like so )?", "", s)  # fmt: skip
+    s = re.sub(r"\b(?:(?:make|build|do|create) (?:me )?)?(?:two|2|three|3|a couple of|a few|some|"
+               r"separate) (?:little |small |separate )?(?:towers|stacks|piles)\b(?: of (?:two|2))?"
+               r"(?: please)? ?[,:;.]? ?(?:with |of |like this |like so )?", "", s)  # fmt: skip
     # 'stack the letters so the a is at the bottom the f is on top of it then the h': then the f
     if re.search(r"\b(?:stack|tower|pile)", s):
         s = re.sub(r"(?:,? (?:and|then))?,? ((?:the )?\w+(?: block| one| letter)?) (?:is|goes|sits)"
@@ -293,6 +293,11 @@ def _orders_and_ends(s: str) -> str:
     down, the ends of a row or of the alphabet, 'non food items', 'what you use to ...'."""
     s = _requests(s)
     s = re.sub(r"\bnon (\w+) (items|things|stuff|objects|ones)\b", r"\2 that aren't \1", s)
+    # 'the letter made only of straight lines': the lines, not 'only' that letter
+    s = re.sub(
+        r"\b(made|consisting|built)(?: entirely| only| just| purely)? (?:out )?of\b", r"\1 of", s
+    )
+    s = re.sub(r"\bwith (?:only|just) (straight|curved|curvy|round)\b", r"with \1", s)
     s = re.sub(r"(^|\bput |\bmove |\btake )what (?=you (?:use|need|want) (?:to|for)\b)",
                r"\1the thing ", s)  # fmt: skip
     # 'so what i want you to do is take ...', 'what i'd like is for you to ...': the request
@@ -326,6 +331,36 @@ def _requests(s: str) -> str:
                lambda m: "put " if re.fullmatch(_TABLE, m.group(1)) else f"put {m.group(1)} ",
                s)  # fmt: skip
     s = re.sub(r"\b(pack|box) up\b", r"\1", s)
+    s = re.sub(r"\bwhatever(?:'s| is)\b", "the thing", s)  # 'whatever's on the far left'
+    s = re.sub(r"\b(on the (?:far |very )?(?:left|right)) of the (?:desk|table)\b", r"\1", s)
+    # 'of the letters on the table, take the one after f': the one after f
+    s = re.sub(r"^(?:of|from|out of) (?:all )?the \w+(?: on the (?:table|desk)| here)?,? "
+               r"(?=(?:take|put|move|grab|pick up|get) the one\b)", "", s)  # fmt: skip
+    # 'the one that comes next after f': after f; 'backwards through the alphabet': reversed
+    s = re.sub(r"\b(?:that|which) (?:comes?|is) (?:next |right |just |directly |straight )?"
+               r"(after|before)\b", r"\1", s)  # fmt: skip
+    s = re.sub(r"\b(?:going |counting )?backwards? (?:through|in) the alphabet\b",
+               "in reverse alphabetical order", s)  # fmt: skip
+    # 'the five-sided block': the block with five sides
+    s = re.sub(r"\bthe (three|four|five|six|[3-6]) sided (block|shape|one|piece)\b",
+               r"the \2 with \1 sides", s)  # fmt: skip
+    # '... the fewest sides at the bottom and the one with the most at the top': the most sides
+    s = re.sub(r"(\bwith the (?:most|fewest|least) (sides|corners|edges)\b.*?\bwith the "
+               r"(?:most|fewest|least))\b(?! (?:sides|corners|edges))", r"\1 \2", s)  # fmt: skip
+    # 'so the one with the fewest sides is at the bottom': with the fewest sides at the bottom
+    s = re.sub(r"\b(?:so (?:that )?)?the one (with the (?:most|fewest|least) (?:sides|corners|"
+               r"edges)) (?:is|goes|sits|ends up) (at the bottom|on (?:the )?top|at the top)\b",
+               r"\1 \2", s)  # fmt: skip
+    # 'and then stick the clip on top': on top of the pile just made
+    s = re.sub(r"\b((?:then|and) (?:stick|put|place|set|pop|add) (?:the |that )?\w+(?: \w+)? on "
+               r"top)(?= *$| *[,.])", r"\1 of it", s)  # fmt: skip
+    # 'move the f so its just to the left of the a': to the left of the a
+    s = re.sub(r",? so (?:that )?(?:it's|its|it is|they're|theyre|they are|it ends up|it sits)"
+               r" (?:just |right |directly |now )?(?=(?:to the|to its|next to|in front|behind"
+               r"|beside|on|in|near|left of|right of|between)\b)", " ", s)  # fmt: skip
+    # 'okay three things: put ...', 'colour swap time:': a preface, no content
+    s = re.sub(r"^(?:(?:ok|okay|so|right|alright) )?(?:two|three|four|a few|couple of) things:?"
+               r" |^[a-z ]{0,20} time: ", "", s)  # fmt: skip
     s = re.sub(r"\b(?:,? (?:but|and) )?do (?:it|this|that|them) (alphabetically|in (?:\w+ ){0,2}"
                r"order)\b", r" \1", s)  # fmt: skip
     s = re.sub(r"\b(?:,? (?:but|and) )?(?:skip|leave out|miss out) (the|that|this)\b",

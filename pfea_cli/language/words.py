@@ -42,7 +42,9 @@ FILLERS = (
     "that'd be nice", "that would be nice", "if you can also", "great", "awesome", "lovely",
     "good job", "nice one", "really", "i'd really appreciate it if you could",
     "i would really appreciate it if you could", "i'd really like you to", "could you maybe",
-    "can you maybe", "i guess", "i think",
+    "can you maybe", "i guess", "i think", "obviously", "of course", "honestly", "itself",
+    "themselves", "any way you like", "in any order", "in whatever order", "whatever order",
+    "in whichever order", "the order doesn't matter", "order doesn't matter",
 )  # fmt: skip
 """Words that carry no content in a command. 'then', 'first', 'too', 'it', 'there' are also
 read by the parser where they matter (sequence, 'X too', pronouns); left over, they are filler."""
@@ -286,7 +288,10 @@ MISMATCH_WORDS = ("different", "non matching", "nonmatching", "mismatched", "ano
 CHOICE_WORDS = ("whichever", "whichever is easier", "whichever you like", "either",
                 "doesn't matter which", "it doesn't matter which", "does not matter which",
                 "no matter which", "either one", "any of them", "either of them",
-                "whichever one", "you choose", "your choice", "up to you")  # fmt: skip
+                "whichever one", "you choose", "your choice", "up to you",
+                "i don't mind which", "i don't mind which two", "i don't mind which one",
+                "i honestly don't mind which", "i honestly don't mind which two",
+                "i don't care which", "i don't care which one")  # fmt: skip
 SEQUENCE = ("then", "and then", "after that", "afterwards", "next", "finally", "and finally",
             "followed by", "and after that", "later")  # fmt: skip
 CORRECTION = ("no wait", "wait", "sorry", "i mean", "i meant", "no sorry", "no no", "oops",

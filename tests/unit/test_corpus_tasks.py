@@ -105,13 +105,13 @@ def test_the_corpus_suite_has_both_parts() -> None:
     tasks = suite_tasks("corpus")
     assert tasks == corpus_tasks()
     parts = Counter(t.part for t in tasks)
-    assert parts == {"tuned": 430, "heldout": 156}
+    assert parts == {"tuned": 546, "heldout": 156}
     for t in tasks:
         assert bool(t.expect) == (not t.goal)
     expects = Counter(t.expect for t in tasks if t.part == "tuned")
-    assert expects == {"": 339, "refuse": 59, "ask": 32}
+    assert expects == {"": 428, "refuse": 70, "ask": 48}
     assert get_task("c04-016").scene == 4  # pfea run --task finds corpus tasks too
-    assert len(list(CORPUS_DIR.glob("*/*.toml"))) == 34
+    assert len(list(CORPUS_DIR.glob("*/*.toml"))) == 45
 
 
 @pytest.mark.slow
