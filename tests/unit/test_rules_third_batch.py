@@ -60,6 +60,5 @@ def test_the_fewest_sides_among_shapes_and_fruit_is_a_shape() -> None:
 
 
 def test_but_only_with_blocks() -> None:
-    assert {o for o, _ in moves("put the blocks in the blue bowl but only the red one", BLOCKS)} == {
-        "red block"
-    }
+    got = moves("put the blocks in the blue bowl but only the red one", BLOCKS)
+    assert {o for o, _ in got} == {"red block"}
