@@ -317,6 +317,7 @@ def _orders_and_ends(s: str) -> str:
 
 
 _TABLE = r"(?:my |the |this |your )?(?:desk|table|workspace|tabletop)"
+_SHAPE_SIDES = {"triangle": "three", "square": "four", "pentagon": "five", "hexagon": "six"}
 
 
 def _requests(s: str) -> str:
@@ -347,6 +348,11 @@ def _requests(s: str) -> str:
     # '... the fewest sides at the bottom and the one with the most at the top': the most sides
     s = re.sub(r"(\bwith the (?:most|fewest|least) (sides|corners|edges)\b.*?\bwith the "
                r"(?:most|fewest|least))\b(?! (?:sides|corners|edges))", r"\1 \2", s)  # fmt: skip
+    # 'the one with more corners than the square': more than four (a shape's name says how many)
+    s = re.sub(r"\b(more|fewer|less) (sides|corners|edges) than (?:the |a )?(triangle|square|"
+               r"pentagon|hexagon)(?: block| one| shape)?\b",
+               lambda m: f"{m.group(1)} than {_SHAPE_SIDES[m.group(3)]} {m.group(2)}",
+               s)  # fmt: skip
     # 'so the one with the fewest sides is at the bottom': with the fewest sides at the bottom
     s = re.sub(r"\b(?:so (?:that )?)?the one (with the (?:most|fewest|least) (?:sides|corners|"
                r"edges)) (?:is|goes|sits|ends up) (at the bottom|on (?:the )?top|at the top)\b",

@@ -15,6 +15,7 @@ def _use(toks: list[Token]) -> None:
 
 
 def non_command(toks: list[Token]) -> None:
+    _comparative(toks)
     head = next((t for t in toks if not t.function and t.kind != "NEG"), None)
     if head is None:
         return
@@ -43,3 +44,23 @@ def unknown_verb(toks: list[Token]) -> None:
         _use(toks)
         raise Unclear(f"I don't know how to {first.text} things; I can put them in, on or next "
                       "to others, stack them, or line them up", (first.text,))  # fmt: skip
+
+
+_MORE = frozenset({"more", "fewer", "less"})
+_COUNTED = frozenset({"sides", "corners", "edges", "points", "vertices"})
+_ORDERING = frozenset({"bottom", "top", "stack", "pile", "tower", "order", "first", "last"})
+
+
+def _comparative(toks: list[Token]) -> None:
+    """'put the red one on the one with more corners': more than which? Among several shapes
+    that is no one object (as 'the most corners' is); ask. 'More corners than the square' and
+    'stack them with more sides at the bottom' (an order) are read as said."""
+    texts = [t.text for t in toks]
+    if "than" in texts or any(w in _ORDERING for w in texts):
+        return
+    for a, b in zip(toks, toks[1:]):
+        if a.text in _MORE and b.text in _COUNTED:
+            _use(toks)
+            raise Unclear(f"{a.text.capitalize()} {b.text} than which one? Say for example "
+                          f"'the one with the {'most' if a.text == 'more' else 'fewest'} "
+                          f"{b.text}'", slot="")  # fmt: skip

@@ -62,3 +62,11 @@ def test_the_fewest_sides_among_shapes_and_fruit_is_a_shape() -> None:
 def test_but_only_with_blocks() -> None:
     got = moves("put the blocks in the blue bowl but only the red one", BLOCKS)
     assert {o for o, _ in got} == {"red block"}
+
+
+def test_more_corners_than_nothing_said_is_asked() -> None:
+    corners = scene("triangle_block", "square_block", "pentagon_block", "hexagon_block")
+    plan = RulesBrain().plan("put the triangle on the one with more corners", corners)
+    assert not plan.steps and plan.asks
+    got = moves("put the triangle on the one with more corners than the pentagon", corners)
+    assert got == [("triangle block", "hexagon block")]
