@@ -39,7 +39,7 @@ class AudioSettings:
     release_db: float = 1.5
     """Hysteresis: once speech has started, frames down to this many dB below the threshold
     still count as speech (word endings in noise); the 2 s of silence are below that."""
-    unvoiced_tail_s: float = 0.3
+    unvoiced_tail_s: float = 0.15
     """Frames louder than the threshold that the VAD calls not speech still count as speech
     this long after its last speech frame (unvoiced word endings); longer noise does not."""
     resume_margin_db: float = 3.0
