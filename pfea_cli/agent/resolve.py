@@ -87,6 +87,10 @@ def resolve(ref: Ref, scene: Scene, pool: list[ObjectView] | None = None) -> lis
     """The objects `ref` means among `pool` (default: the movable objects in view)."""
     if ref.alternatives:
         return _one_of(ref, scene, pool)
+    if ref.parts:  # 'the citrus fruit and the pear': each as said, then all of them
+        every = [o for p in ref.parts for o in resolve(p, scene, pool)]
+        joined = [o for k, o in enumerate(every) if o not in every[:k]]
+        return exceptions.apply(ref, scene, joined, resolve)
     pool = list(scene.movable if pool is None else pool)
     chosen = _base(ref, scene, pool)
     # 'the savoury snack and the toothbrush': the snack's words describe the snack, not the

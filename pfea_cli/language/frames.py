@@ -57,9 +57,14 @@ class Ref:
     """'on the table': where the objects are said to be (only the table is understood)."""
     match: str = ""
     """Destination only: 'same_color' | 'different_color' ('the bowl of its own colour')."""
+    parts: tuple[Ref, ...] = ()
+    """'the sour fruit and the round ones', 'the savoury snack and the toothbrush': descriptions
+    joined by 'and', each read on its own; the objects are all that they mean."""
 
     def named(self) -> set[str]:
-        return {n for group in self.names for n in group}
+        return {n for group in self.names for n in group} | {
+            n for p in self.parts for n in p.named()
+        }
 
     def with_(self, **changes: object) -> Ref:
         return replace(self, **changes)  # type: ignore[arg-type]
@@ -71,7 +76,7 @@ class Ref:
             or self.not_tags or self.not_categories or self.not_colors or self.rest or self.pronoun
             or self.symmetric is not None or self.sides is not None or self.superlative
             or self.sides_range or self.nearest or self.letter_before or self.letter_after
-            or self.alternatives
+            or self.alternatives or self.parts
         )  # fmt: skip
 
 

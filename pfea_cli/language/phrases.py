@@ -6,6 +6,7 @@ Every token a rule reads is marked used; the clause parser reports whatever cont
 from __future__ import annotations
 
 from pfea_cli.knowledge.catalog import catalog
+from pfea_cli.language import conjoined
 from pfea_cli.language.descriptors import COUNTED, READERS, Acc
 from pfea_cli.language.frames import Ref, Unclear
 from pfea_cli.language.lexicon import lexicon
@@ -19,7 +20,7 @@ _BY = frozenset({"near", "left_of", "right_of", "in_front_of", "behind"})
 def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
     """The description these tokens give (or None when they name nothing): coordination,
     alternatives ('X or Y'), exclusions ('except Z'), a reference ('nearest / left of Y')."""
-    several = _coordinated(toks)
+    several, given = _coordinated(toks), toks
     toks = [t for t in toks if not t.used]  # read by another rule already
     if not toks:
         return None
@@ -40,6 +41,8 @@ def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
             free = any(t.text == "either" for t in toks)  # 'either A or B': any will do
             return Ref(words=_words(toks), choice=free, alternatives=tuple(refs),
                        exclude=tuple(acc.exclude))  # fmt: skip
+    if several and (joined := conjoined.parts(given, toks, lambda p: parse_ref(p), acc.exclude)):
+        return joined
     _read(toks, acc, pronouns)
     if not _names_anything(acc):
         return None
@@ -120,8 +123,7 @@ def _coordinated(toks: list[Token]) -> bool:
 
 
 def _apposition(acc: Acc) -> None:
-    """'the letters F and P', 'the blocks A and H': the category word names the kind of the
-    objects named after it, not all of that kind."""
+    """'the letters F and P': the category word is the kind of those named, not all of it."""
     if not acc.names or not acc.categories:
         return
     cats = set(acc.categories)
@@ -138,8 +140,7 @@ def _apposition(acc: Acc) -> None:
 
 
 def _shared_head(acc: Acc) -> None:
-    """'the red and blue blocks', 'the red and the blue block': with other colours said, a
-    'blue block' name is a colour and a kind, so the colours share the noun."""
+    """'the red and blue blocks': with other colours said, 'blue block' is a colour and a kind."""
     if not acc.colors or not acc.names:
         return
     lex = lexicon()
@@ -268,8 +269,7 @@ _FEWER = frozenset({"fewer", "less", "under", "below"})
 
 
 def _side_bounds(toks: list[Token], k: int) -> tuple[int, int, int] | None:
-    """(tokens read, low, high) for 'more than four sides', 'over four corners', 'fewer than
-    five sides', 'at least five', 'at most four'."""
+    """(tokens read, low, high): 'more than four sides', 'fewer than five', 'at least five'."""
     words = [t.text for t in toks[k : k + 4]]
     if len(words) >= 4 and words[1] == "than" and (words[0] in _MORE or words[0] in _FEWER):
         lead = 2

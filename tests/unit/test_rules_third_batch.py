@@ -70,3 +70,21 @@ def test_more_corners_than_nothing_said_is_asked() -> None:
     assert not plan.steps and plan.asks
     got = moves("put the triangle on the one with more corners than the pentagon", corners)
     assert got == [("triangle block", "hexagon block")]
+
+
+PLATES5 = scene("apple", "lemon", "strawberry", "orange", "red_plate", "white_plate", "soap")
+
+
+@pytest.mark.parametrize(
+    "text, moved",
+    [
+        ("put the sour fruit and the round fruits on the white plate",
+         {"lemon", "apple", "orange"}),
+        ("place the citrus fruit and the strawberry on the red plate",
+         {"lemon", "orange", "strawberry"}),
+    ],
+)  # fmt: skip
+def test_descriptions_joined_by_and_are_each_read_on_their_own(text, moved) -> None:
+    """Read as one description, 'sour and round' found no fruit, and 'citrus' was said of the
+    strawberry too."""
+    assert {o for o, _ in moves(text, PLATES5)} == moved
