@@ -104,6 +104,10 @@ class EchoCanceller:
         self._aec = Aec(self.frame, round(tail_s * reference.rate), reference.rate, True)
         self.cancelled_s = 0.0
         self._gains: deque[float] = deque(maxlen=30)
+        self.learning = False
+        """pfea is speaking and the canceller has not learnt the echo path yet, since it started
+        (its output is pfea's voice, distorted: a recogniser finds 'stop' in it)."""
+        self._learnt = False
         self.residual_dbfs: float | None = None
         """Expected level of what is left of pfea's voice in the last chunk (None: nothing
         played): the endpointer's gate is raised above it, so only the user's voice counts."""
@@ -118,6 +122,7 @@ class EchoCanceller:
         # only 1-10 dB)
         ref = self.reference.window(captured_at + self.lead_s, n)
         self.residual_dbfs = None
+        self.learning = False
         if ref is None or n % self.frame:
             return chunk
         mic = _pcm(chunk.samples)
@@ -136,6 +141,9 @@ class EchoCanceller:
         # a canceller that has not (yet) learnt the echo path raises no gate: the text check
         # and the stop spotting still keep pfea's own voice from being a command
         self.residual_dbfs = ref_db + gain if gain <= -10.0 else None
+        self._learnt = self._learnt or self.residual_dbfs is not None
+        self.learning = not self._learnt  # once learnt, the echo path stays (the user talking
+        # over pfea raises the recent gain for a moment: that is no new room)
         return AudioChunk(cleaned, chunk.rate, chunk.start_s)
 
 

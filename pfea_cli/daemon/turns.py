@@ -334,6 +334,8 @@ SPOT_WINDOW_S = 1.5
 """While pfea talks, this much of the latest audio is recognised for 'stop' ..."""
 SPOT_EVERY_S = 0.2
 """... this often (one recognition at a time)."""
+SPOT_LEAD_S = 0.5
+"""... and from at most this long before it began to speak."""
 
 
 def spot_stop(d: Daemon, chunk: AudioChunk) -> None:
@@ -343,7 +345,10 @@ def spot_stop(d: Daemon, chunk: AudioChunk) -> None:
         return
     recent = d.recent_audio
     recent.append((chunk, above_echo(d, chunk)))
-    while sum(len(c.samples) for c, _ in recent) > SPOT_WINDOW_S * chunk.rate:
+    # while pfea is quiet only the last moment is kept: the window of its first spot holds no
+    # sound from long before it spoke (a reopened PulseAudio monitor hands on its buffer)
+    keep = SPOT_WINDOW_S if d.speech.speaking else SPOT_LEAD_S
+    while sum(len(c.samples) for c, _ in recent) > keep * chunk.rate:
         recent.popleft()
     if not d.speech.speaking or chunk.start_s - d.spotted_at < SPOT_EVERY_S:
         return
@@ -365,9 +370,12 @@ SPOT_LOUD_CHUNKS = 3
 
 def above_echo(d: Daemon, chunk: AudioChunk) -> bool:
     """Is `chunk` louder than what the canceller leaves of pfea's voice (by the endpointer's
-    echo margin)? With no estimate (nothing played, or the canceller still learning) every
-    chunk counts, and the text checks alone keep pfea's words from being a stop."""
-    residual = d.echo.residual_dbfs if d.echo is not None else None
+    echo margin)? While the canceller is still learning the echo path (pfea's first words
+    after it starts), none is: two of ten probe runs heard 'stop' in pfea's own first words.
+    With nothing played every chunk counts."""
+    if d.echo is None or getattr(d.echo, "learning", False):
+        return d.echo is None
+    residual = d.echo.residual_dbfs
     if residual is None:
         return True
     return level_dbfs(chunk.samples) > residual + d.cfg.audio.echo_margin_db

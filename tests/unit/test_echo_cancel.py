@@ -110,3 +110,12 @@ def test_with_no_residual_estimate_every_window_is_recognised() -> None:
     d = _spotter(None)  # the canceller has not learnt the echo path yet
     _feed(d, -45.0, 1.0)
     assert d.hearing.events
+
+
+def test_while_the_canceller_learns_nothing_is_recognised_for_stop() -> None:
+    """pfea's first words after start, before the echo path is learnt: what comes out is its
+    own voice, distorted, and a recogniser found 'stop' in it (2 of 10 probe runs)."""
+    d = _spotter(None)
+    d.echo.learning = True
+    _feed(d, -20.0, 1.0)
+    assert d.hearing.events == []
