@@ -103,6 +103,9 @@ def resolve(ref: Ref, scene: Scene, pool: list[ObjectView] | None = None) -> lis
     named = ref.named()
     chosen = [o for o in chosen if o.name not in scene.kept or o.name in named]
     chosen = exceptions.apply(ref, scene, chosen, resolve)
+    if not chosen and ref.rest and not ref.plural:  # 'the fruit on the plate and the other one'
+        raise Refusal(f"which one do you mean by '{ref.words}'? I have nothing left it could be",
+                      asks=True)  # fmt: skip
     if not chosen:
         raise Refusal(_missing(ref) + _unnamed(scene))
     return _pick(ref, scene, chosen)

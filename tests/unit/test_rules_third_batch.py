@@ -88,3 +88,8 @@ def test_descriptions_joined_by_and_are_each_read_on_their_own(text, moved) -> N
     """Read as one description, 'sour and round' found no fruit, and 'citrus' was said of the
     strawberry too."""
     assert {o for o, _ in moves(text, PLATES5)} == moved
+
+
+def test_the_other_one_with_nothing_left_is_asked_about() -> None:
+    plan = RulesBrain().plan("put the fruit on the plate and the other one next to the cup", FRUIT)
+    assert not plan.steps and plan.asks and "the other one" in plan.message
