@@ -332,7 +332,8 @@ def _requests(s: str) -> str:
                lambda m: "put " if re.fullmatch(_TABLE, m.group(1)) else f"put {m.group(1)} ",
                s)  # fmt: skip
     s = re.sub(r"\b(pack|box) up\b", r"\1", s)
-    s = re.sub(r"\bwhatever(?:'s| is)\b", "the thing", s)  # 'whatever's on the far left'
+    # 'whatever's on the far left' (but 'whatever's left' is the rest, _said_as_wishes)
+    s = re.sub(r"\bwhatever(?:'s| is)\b(?! (?:left|remaining)\b)", "the thing", s)
     s = re.sub(r"\b(on the (?:far |very )?(?:left|right)) of the (?:desk|table)\b", r"\1", s)
     # 'of the letters on the table, take the one after f': the one after f
     s = re.sub(r"^(?:of|from|out of) (?:all )?the \w+(?: on the (?:table|desk)| here)?,? "

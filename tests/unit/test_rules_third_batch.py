@@ -93,3 +93,10 @@ def test_descriptions_joined_by_and_are_each_read_on_their_own(text, moved) -> N
 def test_the_other_one_with_nothing_left_is_asked_about() -> None:
     plan = RulesBrain().plan("put the fruit on the plate and the other one next to the cup", FRUIT)
     assert not plan.steps and plan.asks and "the other one" in plan.message
+
+
+def test_whatever_is_left_is_still_the_rest() -> None:
+    """'whatever's on the far left' is the thing there; 'whatever is left' stays the rest."""
+    from pfea_cli.language.normalise import normalise
+
+    assert "rest" in normalise("put the apple on the plate and whatever is left in the box")
