@@ -93,11 +93,7 @@ def resolve(ref: Ref, scene: Scene, pool: list[ObjectView] | None = None) -> lis
         return exceptions.apply(ref, scene, joined, resolve)
     pool = list(scene.movable if pool is None else pool)
     chosen = _base(ref, scene, pool)
-    # 'the savoury snack and the toothbrush': the snack's words describe the snack, not the
-    # toothbrush said by name (which the filter dropped)
-    by_name = _base(ref.with_(categories=()), scene, pool) if ref.names and ref.categories else []
     chosen = _filters(ref, chosen)
-    chosen += [o for o in by_name if o not in chosen]
     if ref.location == "table":
         chosen = [o for o in chosen if is_inside(o, scene) is None]
     named = ref.named()

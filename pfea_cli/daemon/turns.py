@@ -373,12 +373,10 @@ def above_echo(d: Daemon, chunk: AudioChunk) -> bool:
     echo margin)? While the canceller is still learning the echo path (pfea's first words
     after it starts), none is: two of ten probe runs heard 'stop' in pfea's own first words.
     With nothing played every chunk counts."""
-    if d.echo is None or getattr(d.echo, "learning", False):
-        return d.echo is None
-    residual = d.echo.residual_dbfs
-    if residual is None:
-        return True
-    return level_dbfs(chunk.samples) > residual + d.cfg.audio.echo_margin_db
+    echo = d.echo
+    if echo is None or echo.residual_dbfs is None:
+        return echo is None or not echo.learning
+    return level_dbfs(chunk.samples) > echo.residual_dbfs + d.cfg.audio.echo_margin_db
 
 
 def snapshot(d: Daemon, path: Any) -> dict[str, Any]:

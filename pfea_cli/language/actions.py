@@ -15,7 +15,7 @@ from pfea_cli.language.orders import read_order
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.pronouns import kept_back, meant, one_of_fronted
 from pfea_cli.language.tokens import Token
-from pfea_cli.language.words import TABLE_WORDS
+from pfea_cli.language.words import BESIDE_RELATIONS, TABLE_WORDS
 
 _TIDY = frozenset({"tidy", "tidy up", "tidy away", "put away", "clean up", "clear", "clear up",
                    "get rid of", "throw away", "throw out", "clear away", "put aside",
@@ -292,7 +292,6 @@ def _place(toks: list[Token], verb: Token | None, ctx: Context) -> Action:
     return place
 
 
-_BESIDE = frozenset({"near", "left_of", "right_of", "in_front_of", "behind"})
 _ONE_OF = frozenset({"it", "that", "this", "that one", "this one"})
 
 
@@ -307,7 +306,7 @@ def _not_it_too(objects: Ref, obj_toks: list[Token], toks: list[Token], ctx: Con
     said = objects.words.removeprefix("the ")
     if says_too(toks):
         raise Unclear(f"Which object do you mean by 'it'? I have just moved the {said}", slot="it")
-    beside = last.relation in _BESIDE or last.relation in ("on", "between")
+    beside = last.relation in BESIDE_RELATIONS or last.relation in ("on", "between")
     one = not objects.plural or len(objects.names) == 1  # 'the pliers'
     if beside and last.dest and all(d.names for d in last.dest) and one:
         # 'put the eraser next to the marker (on the notebook) and put it in the box': moving

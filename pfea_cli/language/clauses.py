@@ -7,6 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from pfea_cli.language.tokens import SENTENCE_END, Token
+from pfea_cli.language.words import BESIDE_RELATIONS
 
 _GERUND_KEEP = frozenset({"touching", "moving", "disturbing", "bumping", "knocking"})
 _DEST_HEADS = frozenset({"NAME", "CAT", "GEN", "COLOR", "LOC", "LETTER", "REST"})
@@ -68,9 +69,6 @@ def _per_each(toks: list[Token], k: int) -> bool:
     )  # fmt: skip
 
 
-_BY = frozenset({"near", "left_of", "right_of", "in_front_of", "behind"})
-
-
 def _only_place(rest: list[Token]) -> bool:
     """'the middle', 'the corner': where among others (not the floor or the fridge)."""
     wheres = ("middle", "center", "centre", "corner")
@@ -84,7 +82,7 @@ def dest_index(toks: list[Token]) -> int | None:
         t = toks[k]
         if t.kind != "REL" or _per_each(toks, k):
             continue
-        if toks[-1].text in IN_IT and t.value in _BY and k > 0:
+        if toks[-1].text in IN_IT and t.value in BESIDE_RELATIONS and k > 0:
             return None  # 'put the fruit right next to the plate on it': a description
         if k > 0 and toks[k - 1].kind in ("NAME", "CAT") and _only_place(toks[k + 1 :]):
             continue  # 'in the bowl in the middle': which bowl, not where in it

@@ -10,7 +10,7 @@ from pfea_cli.language.frames import Action, Pick, Place, Ref, Unclear
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.pronouns import meant
 from pfea_cli.language.tokens import Token
-from pfea_cli.language.words import DOABLE_RELATIONS, TABLE_WORDS
+from pfea_cli.language.words import BESIDE_RELATIONS, DOABLE_RELATIONS, TABLE_WORDS
 
 _RELATION_WORDS = {"under": "under", "above": "on top of", "against": "against",
                    "away_from": "away from", "before": "before"}  # fmt: skip
@@ -223,7 +223,7 @@ def _it_by(ctx: Context, relation: str) -> None:
     raise Unclear(f"Which do you mean by 'it': {said.words} or {others}?", slot="it")
 
 
-_BY = frozenset({"near", "left_of", "right_of", "in_front_of", "behind", "between"})
+_BY = BESIDE_RELATIONS | {"between"}
 
 
 def pile_top(ctx: Context, relation: str, top: bool = False) -> tuple[Ref, ...]:

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import re
 
+from pfea_cli.language.words import TOP_FIRST
+
 SPELLING = {
     "colour": "color", "colours": "colors", "coloured": "colored", "grey": "gray",
     "organise": "organize", "organised": "organized", "centre": "center",
@@ -281,8 +283,8 @@ def _stack_direction(s: str) -> str:
         r",? (?:from )?(?:the )?bottom (?:to (?:the )?top|up(?:wards)?)\b", " in that order", s
     )
     s = re.sub(r",? (?:from )?(?:the )?top (?:to (?:the )?bottom|down(?:wards)?)\b",
-               " in that order top first", s)  # fmt: skip
-    s = re.sub(r",? starting (?:from|at|with) the top\b", " in that order top first", s)
+               f" {TOP_FIRST}", s)  # fmt: skip
+    s = re.sub(r",? starting (?:from|at|with) the top\b", f" {TOP_FIRST}", s)
     s = re.sub(r",? starting (?:from|at|with) the bottom\b", " in that order", s)
     return re.sub(r"\bin order of how many (sides|corners|edges|points)(?: (?:they|it) (?:have|has"
                   r"|got))?", r"by number of \1", s)  # fmt: skip

@@ -11,10 +11,10 @@ from pfea_cli.language.descriptors import COUNTED, READERS, Acc
 from pfea_cli.language.frames import Ref, Unclear
 from pfea_cli.language.lexicon import lexicon
 from pfea_cli.language.tokens import Token
+from pfea_cli.language.words import BESIDE_RELATIONS
 
 _SIDES_WORDS = frozenset({"sides", "side", "corners", "corner", "vertices", "edges"})
 _NOMINAL = frozenset({"NAME", "CAT", "GEN", "REST", "LETTER", "COLOR", "TAG", "SYM"})
-_BY = frozenset({"near", "left_of", "right_of", "in_front_of", "behind"})
 
 
 def parse_ref(toks: list[Token], pronouns: bool = True) -> Ref | None:
@@ -221,7 +221,7 @@ def _step(toks: list[Token], k: int, acc: Acc, pronouns: bool) -> int:
     t = toks[k]
     nxt = toks[k + 1] if k + 1 < len(toks) else None
     kind = t.kind
-    by = kind == "REL" and t.value in _BY and k > 0  # 'the one next to / left of the stapler'
+    by = kind == "REL" and t.value in BESIDE_RELATIONS and k > 0  # 'the one left of X'
     if (by or kind in ("NEAREST", "FARTHEST")) and k + 1 < len(toks):
         ref = parse_ref(toks[k + 1 :], pronouns)
         if ref is not None:

@@ -6,6 +6,7 @@ from __future__ import annotations
 from pfea_cli.language.context import Context
 from pfea_cli.language.frames import Place, Ref, Unclear
 from pfea_cli.language.tokens import Token
+from pfea_cli.language.words import BESIDE_RELATIONS
 
 
 def kept_back(last: Ref | None, toks: list[Token], there: bool = False) -> Ref | None:
@@ -78,7 +79,7 @@ def _with_reference(said: Ref, ctx: Context) -> Ref:
     )
 
 
-_BY = frozenset({"near", "left_of", "right_of", "in_front_of", "behind", "on", "between"})
+_BY = BESIDE_RELATIONS | {"on", "between"}
 
 
 def _one_meant(ref: Ref, said: Ref, ctx: Context) -> Ref:

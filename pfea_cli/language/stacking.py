@@ -10,14 +10,14 @@ from pfea_cli.language.keeping import copy_tokens
 from pfea_cli.language.orders import read_direction, read_order
 from pfea_cli.language.phrases import parse_ref
 from pfea_cli.language.tokens import Token
-from pfea_cli.language.words import TABLE_WORDS
+from pfea_cli.language.words import TABLE_WORDS, TOP_FIRST
 
 _STACK_TEXT = frozenset({"stack", "stack up", "pile up", "pile", "tower", "stacking", "piling"})
 _LINE_TEXT = frozenset({"line up", "line", "lay out", "put in a row", "row up"})
 _ENDS = frozenset({"bottom", "top", "base", "foundation"})
 _AS_LISTED = frozenset({"in that order", "in this order", "in the order i said",
                         "in the order i named them", "in that sequence",
-                        "in that order top first"})  # fmt: skip
+                        TOP_FIRST})  # fmt: skip
 
 
 def _use(toks: list[Token]) -> None:
@@ -98,7 +98,7 @@ def _ordered_where_they_are(verb: Token, toks: list[Token]) -> bool:
 def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> Stack | Place:
     """'stack X [on B] [order]', 'make a tower of X with Y at the bottom', 'stack X on Y'."""
     order = read_order(toks)
-    down = [t for t in toks if t.text == "in that order top first"]
+    down = [t for t in toks if t.text == TOP_FIRST]
     if order is not None and down:  # 'alphabetically from top to bottom': A on top
         _use(down)
         order = (order[0], "desc" if order[1] == "asc" else "asc")
@@ -131,7 +131,7 @@ def parse_stack(toks: list[Token], verb: Token | None, previous: Ref | None) -> 
         _use(said)  # 'stack the hexagon, the pentagon and the square, in that order'
         said_as = objects.name_words or tuple(min(g) for g in objects.names)  # letters: ids
         seq = tuple(Ref(words=w, names=(g,)) for g, w in zip(objects.names, said_as))
-        seq = seq[::-1] if any(t.text.endswith("top first") for t in said) else seq
+        seq = seq[::-1] if any(t.text == TOP_FIRST for t in said) else seq
     base = None
     if di is not None:
         body[di].used = True

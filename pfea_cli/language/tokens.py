@@ -16,6 +16,7 @@ from rapidfuzz.distance import OSA
 
 from pfea_cli.language.lexicon import Entry, is_function, lexicon, max_phrase_words
 from pfea_cli.language.normalise import COUNTED_NOUNS, PUNCT, normalise
+from pfea_cli.language.words import TOP_FIRST
 
 SENTENCE_END = frozenset({".", "?"})
 _CASED = re.compile(r"[A-Za-z0-9]+(?:'[A-Za-z]+)?|[,.!?;:—–]")
@@ -264,7 +265,7 @@ def _unknown(word: str, index: int) -> Token:
     return Token(word, "WORD", word, index)
 
 
-_AS_ORDERED = frozenset({"in that order", "in this order", "in that order top first"})
+_AS_ORDERED = frozenset({"in that order", "in this order", TOP_FIRST})
 _ARRANGEMENT_NOUNS = frozenset({"stack", "pile", "tower", "row", "line", "heap", "column"})
 _LETTER_NEIGHBOURS = frozenset({"REL", "PUNCT", "CONJ", "EXCEPT", "VERB", "QUESTION", "SEQ"})
 

@@ -126,6 +126,13 @@ on the table'); as a destination every one of them is refused by name."""
 
 TABLE_WORDS = frozenset({"table", "tabletop", "desk", "workspace"})
 
+BESIDE_RELATIONS = frozenset({"near", "left_of", "right_of", "in_front_of", "behind"})
+"""Relations that put a thing by another (not in or on it)."""
+
+TOP_FIRST = "in that order top first"
+"""What normalise makes of 'from top to bottom', 'starting from the top': the order said,
+its first on top (stacking reads it; plain 'in that order' puts the first at the bottom)."""
+
 QUANTIFIERS: dict[str, Any] = {
     "all": "all", "all of": "all", "all the": "all", "every": "all", "each": "each",
     "each of": "each", "both": "all", "both of": "all", "any": "any", "any of": "any",
@@ -305,7 +312,7 @@ GLUE = ("use", "used", "using", "come", "comes", "made", "has", "have", "having"
         "alphabet", "letter", "earlier", "later", "than", "like", "look", "looks", "for",
         "with", "of", "in", "on", "to", "at", "by", "can", "could", "you", "your",
         "we", "as", "in that order", "in this order", "in the order i said",
-        "in the order i named them", "in that sequence", "in that order top first")  # fmt: skip
+        "in the order i named them", "in that sequence", TOP_FIRST)  # fmt: skip
 """Words of a relative clause inside a description ('the things you use in the bathroom',
 'the letters that come before G in the alphabet'): read only around a tag or test."""
 

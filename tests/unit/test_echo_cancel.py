@@ -73,7 +73,7 @@ class _Hearing:
 
 
 def _spotter(residual_dbfs: float | None):
-    echo = SimpleNamespace(residual_dbfs=residual_dbfs)
+    echo = SimpleNamespace(residual_dbfs=residual_dbfs, learning=False)
     return SimpleNamespace(
         echo=echo, recent_audio=deque(), spotted_at=-1e9, speech=_Speech(),
         hearing=_Hearing(), endpointer=SimpleNamespace(segment=0),

@@ -6,6 +6,7 @@ from __future__ import annotations
 import pytest
 
 from pfea_cli.agent.rules import RulesBrain
+from pfea_cli.language.normalise import normalise
 from tests.unit.test_rules_understanding import BLOCKS, FRUIT, LETTERS, TOOLS, moves, scene
 
 SNACKS = scene("chips", "chocolate_bar", "cookie", "chewing_gum", "toothbrush", "box")
@@ -97,6 +98,4 @@ def test_the_other_one_with_nothing_left_is_asked_about() -> None:
 
 def test_whatever_is_left_is_still_the_rest() -> None:
     """'whatever's on the far left' is the thing there; 'whatever is left' stays the rest."""
-    from pfea_cli.language.normalise import normalise
-
     assert "rest" in normalise("put the apple on the plate and whatever is left in the box")
